@@ -1,0 +1,50 @@
+cmake_minimum_required(VERSION 3.22)
+project(rqf VERSION 0.1.0 DESCRIPTION "Relational Q-Functionals: a distributed actor-learner over DDS" LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(RQF_NATIVE "Compile for this machine's SIMD (-march=native); off gives a portable x86-64-v2 build" ON)
+option(RQF_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(RQF_BENCHMARKS "Build the benchmarks in tools/bench" ON)
+option(RQF_TESTS "Build the tests" ON)
+
+add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+if(RQF_NATIVE)
+  add_compile_options(-march=native)
+endif()
+if(CMAKE_BUILD_TYPE STREQUAL "Release")
+  add_compile_options(-O3)
+endif()
+if(RQF_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(Threads REQUIRED)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(spdlog REQUIRED)
+find_package(CLI11 REQUIRED)
+
+# Headers are included from the source root ("common/mlp.h") and generated code from the build root
+# ("idl/config.pb.h").
+include_directories(${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
+
+if(RQF_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+  include(${PROJECT_SOURCE_DIR}/cmake/RqfTesting.cmake)
+endif()
+
+# Each part of the architecture is its own folder; a folder joins the build once it has a CMakeLists.txt.
+foreach(dir idl common actor learner tools tests)
+  if(EXISTS ${PROJECT_SOURCE_DIR}/${dir}/CMakeLists.txt)
+    add_subdirectory(${dir})
+  endif()
+endforeach()

@@ -1,0 +1,43 @@
+#!/usr/bin/env bash
+# Installs every Debian 12 package rqf needs to build, test, benchmark and report.
+# Idempotent: packages already present are skipped, and apt is touched only when something is missing.
+# Usage: deploy/setup.sh            (as root, or with sudo available)
+set -euo pipefail
+
+packages=(
+  # toolchain
+  build-essential cmake pkg-config git
+  # learning core
+  libeigen3-dev
+  # transport: Fast DDS 2.9, its code generator (Java) and CLI (discovery server, shm clean)
+  libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools default-jre-headless
+  # physics: MuJoCo 2.2 (its CMake target needs qhull's headers)
+  libmujoco-dev libqhull-dev
+  # on-disk schemas, logging, command lines
+  libprotobuf-dev protobuf-compiler libspdlog-dev libfmt-dev libcli11-dev
+  # tests and benchmarks
+  libgtest-dev libgmock-dev libbenchmark-dev
+  # the PyTorch reference of the benchmark (with OpenBLAS), reports and plots
+  python3 python3-torch python3-numpy python3-matplotlib libopenblas0-pthread
+  # multi-host tests and certificate tooling
+  iproute2 openssl
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "setup: all ${#packages[@]} packages present"
+  exit 0
+fi
+
+echo "setup: installing ${missing[*]}"
+SUDO=""
+if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -q
+$SUDO apt-get install -y -q --no-install-recommends "${missing[@]}"

@@ -1,0 +1,6 @@
+include(${CMAKE_CURRENT_SOURCE_DIR}/learning.cmake OPTIONAL)
+foreach(dir transport config)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
+    add_subdirectory(${dir})
+  endif()
+endforeach()
