@@ -1,0 +1,174 @@
+#include "common/td_update.h"
+
+#include <cmath>
+#include <cstdlib>
+
+#include <spdlog/spdlog.h>
+
+namespace rqf {
+
+template <typename Scalar>
+AgentNetworks<Scalar>::AgentNetworks(const QFunctionalSpec& spec, const AdamOptions& adam, Rng& rng)
+    : prediction(spec), target(spec), optimizer(prediction.network().num_parameters(), adam) {
+  prediction.network().Initialize(rng);
+  target.network().parameters() = prediction.network().parameters();
+}
+
+template <typename Scalar>
+std::vector<AgentNetworks<Scalar>> MakeTeam(int num_agents, const QFunctionalSpec& spec, const AdamOptions& adam,
+                                            const Rng& rng) {
+  std::vector<AgentNetworks<Scalar>> team;
+  team.reserve(num_agents);
+  for (int j = 0; j < num_agents; ++j) {
+    Rng agent_rng = rng.Derive(j);
+    team.emplace_back(spec, adam, agent_rng);
+  }
+  return team;
+}
+
+template <typename Scalar>
+void JointBatch<Scalar>::Resize(int num_agents, int obs_dim, int action_dim, int batch_size) {
+  observations.assign(num_agents, Matrix<Scalar>::Zero(obs_dim, batch_size));
+  actions.assign(num_agents, Matrix<Scalar>::Zero(action_dim, batch_size));
+  next_observations.assign(num_agents, Matrix<Scalar>::Zero(obs_dim, batch_size));
+  rewards = Vector<Scalar>::Zero(batch_size);
+  terminals = Vector<Scalar>::Zero(batch_size);
+}
+
+template <typename Scalar>
+TdUpdater<Scalar>::TdUpdater(const UpdateOptions& options, ThreadPool* pool) : options_(options), pool_(pool) {}
+
+template <typename Scalar>
+void TdUpdater<Scalar>::ParallelForAgents(int n, const std::function<void(int)>& fn) {
+  if (pool_) {
+    pool_->ParallelFor(n, fn);
+  } else {
+    for (int i = 0; i < n; ++i) fn(i);
+  }
+}
+
+template <typename Scalar>
+UpdateDiagnostics TdUpdater<Scalar>::ComputeLossAndGradients(UpdateRule rule,
+                                                             const std::vector<AgentNetworks<Scalar>>& team,
+                                                             const JointBatch<Scalar>& batch,
+                                                             std::span<const double> team_weights, Rng& rng) {
+  const int n = static_cast<int>(team.size());
+  const int b = batch.batch_size();
+  if (batch.num_agents() != n || (rule == UpdateRule::kRelational && int(team_weights.size()) != n) || b < 1) {
+    spdlog::critical("TdUpdater: team of {} agents, batch of {} agents x {} samples, {} team weights", n,
+                     batch.num_agents(), b, team_weights.size());
+    std::abort();
+  }
+  agents_.resize(n);
+  const Rng update_rng(rng.Next());  // one draw per update; agent streams derive from it
+
+  // Phase 1, per agent: the target's max over actions at s', and the prediction's Q(s, a).
+  ParallelForAgents(n, [&](int j) {
+    AgentWorkspace& w = agents_[j];
+    const AgentNetworks<Scalar>& agent = team[j];
+    w.in_loss = rule == UpdateRule::kIndependent || team_weights[j] != 0.0;
+    agent.target.Coefficients(batch.next_observations[j], &w.target);
+    Rng agent_rng = update_rng.Derive(j);
+    ActionMaximizer<Scalar> maximizer(agent.target.basis(), options_.maximizer);
+    maximizer.Maximize(w.target.output(), agent_rng, &w.target_max, nullptr);
+    agent.prediction.Values(batch.observations[j], batch.actions[j], &w.prediction, &w.phi, &w.q);
+  });
+
+  // Phase 2: TD errors and dLoss/dQ_j (cheap, serial, in a fixed order).
+  UpdateDiagnostics diag;
+  diag.agent_mean_q.resize(n);
+  diag.agent_mean_target_max.resize(n);
+  diag.agent_gradient_norm.resize(n);
+  const Scalar gamma = Scalar(options_.gamma);
+  const Vector<Scalar> discount = gamma * (Vector<Scalar>::Ones(b) - batch.terminals);  // (B)
+  double q_sum = 0.0;
+  for (int j = 0; j < n; ++j) {
+    diag.agent_mean_q[j] = double(agents_[j].q.mean());
+    diag.agent_mean_target_max[j] = double(agents_[j].target_max.mean());
+    q_sum += diag.agent_mean_q[j];
+  }
+  diag.mean_q = q_sum / n;
+  if (rule == UpdateRule::kRelational) {
+    Vector<Scalar> bootstrap = Vector<Scalar>::Zero(b);
+    Vector<Scalar> q_team = Vector<Scalar>::Zero(b);
+    for (int j = 0; j < n; ++j) {
+      const Scalar c = Scalar(team_weights[j]);
+      bootstrap += c * agents_[j].target_max;
+      q_team += c * agents_[j].q;
+    }
+    const Vector<Scalar> td = batch.rewards + discount.cwiseProduct(bootstrap) - q_team;  // y - Q_team
+    diag.loss = double(td.squaredNorm()) / b;
+    diag.mean_abs_td = double(td.cwiseAbs().mean());
+    for (int j = 0; j < n; ++j) agents_[j].d_q = (Scalar(-2) * Scalar(team_weights[j]) / Scalar(b)) * td;
+  } else {
+    double loss = 0.0, abs_td = 0.0;
+    for (int j = 0; j < n; ++j) {
+      const Vector<Scalar> td = batch.rewards + discount.cwiseProduct(agents_[j].target_max) - agents_[j].q;
+      loss += double(td.squaredNorm()) / b;
+      abs_td += double(td.cwiseAbs().mean());
+      agents_[j].d_q = (Scalar(-2) / Scalar(b)) * td;
+    }
+    diag.loss = loss;
+    diag.mean_abs_td = abs_td / n;
+  }
+
+  // Phase 3, per agent: backpropagate dLoss/dQ_j = phi(a_j) . dLoss/dc_j into the prediction network.
+  ParallelForAgents(n, [&](int j) {
+    AgentWorkspace& w = agents_[j];
+    const Mlp<Scalar>& network = team[j].prediction.network();
+    if (!w.in_loss) {
+      w.gradient = Vector<Scalar>::Zero(network.num_parameters());
+      return;
+    }
+    w.d_coefficients = w.phi.array().rowwise() * w.d_q.transpose().array();
+    network.Backward(batch.observations[j], w.d_coefficients, &w.prediction, &w.gradient);
+  });
+  double total2 = 0.0;
+  for (int j = 0; j < n; ++j) {
+    const double norm2 = double(agents_[j].gradient.squaredNorm());
+    diag.agent_gradient_norm[j] = std::sqrt(norm2);
+    total2 += norm2;
+  }
+  diag.gradient_norm = std::sqrt(total2);
+  return diag;
+}
+
+template <typename Scalar>
+UpdateDiagnostics TdUpdater<Scalar>::Update(UpdateRule rule, std::vector<AgentNetworks<Scalar>>& team,
+                                            const JointBatch<Scalar>& batch, std::span<const double> team_weights,
+                                            Rng& rng) {
+  UpdateDiagnostics diag = ComputeLossAndGradients(rule, team, batch, team_weights, rng);
+  const Scalar tau = Scalar(options_.tau);
+  ParallelForAgents(static_cast<int>(team.size()), [&](int j) {
+    AgentNetworks<Scalar>& agent = team[j];
+    auto& prediction = agent.prediction.network().parameters();
+    if (agents_[j].in_loss) agent.optimizer.Step(agents_[j].gradient, &prediction);
+    auto& target = agent.target.network().parameters();
+    target = tau * prediction + (Scalar(1) - tau) * target;
+  });
+  return diag;
+}
+
+template <typename Scalar>
+UpdateDiagnostics TdUpdater<Scalar>::RelationalUpdate(std::vector<AgentNetworks<Scalar>>& team,
+                                                      const JointBatch<Scalar>& batch, const RelationalGraph& graph,
+                                                      Rng& rng) {
+  return Update(UpdateRule::kRelational, team, batch, graph.team_weights(), rng);
+}
+
+template <typename Scalar>
+UpdateDiagnostics TdUpdater<Scalar>::IndependentUpdate(std::vector<AgentNetworks<Scalar>>& team,
+                                                       const JointBatch<Scalar>& batch, Rng& rng) {
+  return Update(UpdateRule::kIndependent, team, batch, {}, rng);
+}
+
+template struct AgentNetworks<float>;
+template struct AgentNetworks<double>;
+template struct JointBatch<float>;
+template struct JointBatch<double>;
+template std::vector<AgentNetworks<float>> MakeTeam(int, const QFunctionalSpec&, const AdamOptions&, const Rng&);
+template std::vector<AgentNetworks<double>> MakeTeam(int, const QFunctionalSpec&, const AdamOptions&, const Rng&);
+template class TdUpdater<float>;
+template class TdUpdater<double>;
+
+}  // namespace rqf

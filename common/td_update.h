@@ -1,0 +1,136 @@
+// The learner's update step: RQF's relational team TD update and IQF's independent one.
+//
+// An update is a function of (networks, optimiser state, batch, graph): it reads a JointBatch, changes
+// the prediction networks (one Adam step), the target networks (one soft update) and the optimiser
+// state of every agent, and returns diagnostics. Nothing else is touched, so it is testable without
+// DDS, and deterministic for a given Rng state whatever the number of threads: the agents run in
+// parallel, each with its own workspace and its own RNG stream derived from one draw of `rng`.
+//
+// RQF (relational, team weights c_j = sum_i w_ij of the RelationalGraph):
+//   y      = r + gamma (1 - terminal) sum_j c_j max_a' Q_j^target(s'_j, a')
+//   Q_team = sum_j c_j Q_j(s_j, a_j)
+//   loss   = mean_batch (y - Q_team)^2, gradients to every agent's prediction network.
+// IQF (independent, each agent alone on the team reward):
+//   y_j    = r + gamma (1 - terminal) max_a' Q_j^target(s'_j, a')
+//   loss_j = mean_batch (y_j - Q_j(s_j, a_j))^2.
+// "sum" (VDN / Mixed Q-Functionals) is RQF with RelationalGraph::Identity.
+// A time-limit end is NOT terminal: the target still bootstraps; only a flip sets terminal = 1.
+// An agent whose team weight is 0 is outside the loss: like a PyTorch parameter without a gradient,
+// its optimiser does not step and its prediction weights stay unchanged (its target still soft-updates).
+#pragma once
+
+#include <span>
+#include <vector>
+
+#include "common/action_maximizer.h"
+#include "common/adam.h"
+#include "common/eigen_types.h"
+#include "common/q_functional.h"
+#include "common/relational_graph.h"
+#include "common/rng.h"
+#include "common/thread_pool.h"
+
+namespace rqf {
+
+// One agent's learner state: prediction and target networks and the prediction's optimiser.
+template <typename Scalar>
+struct AgentNetworks {
+  // The prediction network is initialised from `rng`; the target starts as its copy.
+  AgentNetworks(const QFunctionalSpec& spec, const AdamOptions& adam, Rng& rng);
+
+  QFunctional<Scalar> prediction;
+  QFunctional<Scalar> target;
+  Adam<Scalar> optimizer;
+};
+
+// num_agents agents with the same spec; agent j's network is initialised from rng.Derive(j).
+template <typename Scalar>
+std::vector<AgentNetworks<Scalar>> MakeTeam(int num_agents, const QFunctionalSpec& spec, const AdamOptions& adam,
+                                            const Rng& rng);
+
+// B joint transitions: all agents' data of one time step share a column index.
+template <typename Scalar>
+struct JointBatch {
+  std::vector<Matrix<Scalar>> observations;       // per agent: (obs_dim x B)
+  std::vector<Matrix<Scalar>> actions;            // per agent: (action_dim x B), in [-1, 1]
+  std::vector<Matrix<Scalar>> next_observations;  // per agent: (obs_dim x B)
+  Vector<Scalar> rewards;                         // (B) team reward
+  Vector<Scalar> terminals;                       // (B) 1 if s' is terminal (a flip), else 0
+
+  int num_agents() const { return static_cast<int>(observations.size()); }
+  int batch_size() const { return static_cast<int>(rewards.size()); }
+  // Allocates zeroed storage of the given shape.
+  void Resize(int num_agents, int obs_dim, int action_dim, int batch_size);
+};
+
+struct UpdateOptions {
+  double gamma = 0.99;  // discount
+  double tau = 0.01;    // soft target update factor
+  MaximizerSpec maximizer;  // how max_a' Q^target is found (1000 random actions by default)
+};
+
+struct UpdateDiagnostics {
+  double loss = 0;           // RQF: mean (y - Q_team)^2; IQF: sum over agents of loss_j (each agent
+                             // descends its own term)
+  double mean_q = 0;         // mean over agents and batch of Q_j(s_j, a_j)
+  double mean_abs_td = 0;    // RQF: mean |y - Q_team|; IQF: mean over agents and batch of |y_j - Q_j|
+  double gradient_norm = 0;  // L2 norm of all agents' gradients together
+  std::vector<double> agent_mean_q;           // per agent
+  std::vector<double> agent_mean_target_max;  // per agent: mean of max_a' Q_j^target(s'_j, a')
+  std::vector<double> agent_gradient_norm;    // per agent
+};
+
+enum class UpdateRule { kRelational, kIndependent };
+
+// Holds the per-agent workspaces of the update so that steady-state updates do not allocate.
+// Thread safety: one TdUpdater per learner thread.
+template <typename Scalar>
+class TdUpdater {
+ public:
+  // `pool` may be null (single-threaded); it must outlive the updater.
+  TdUpdater(const UpdateOptions& options, ThreadPool* pool);
+
+  const UpdateOptions& options() const { return options_; }
+
+  // RQF update with the graph's team weights. REQUIRES: graph.num_agents() == team.size() == batch agents.
+  UpdateDiagnostics RelationalUpdate(std::vector<AgentNetworks<Scalar>>& team, const JointBatch<Scalar>& batch,
+                                     const RelationalGraph& graph, Rng& rng);
+  // IQF update.
+  UpdateDiagnostics IndependentUpdate(std::vector<AgentNetworks<Scalar>>& team, const JointBatch<Scalar>& batch,
+                                      Rng& rng);
+
+  // The loss and dLoss/dPrediction-parameters of every agent (left in gradient(j)) without changing any
+  // state: what one update would descend. team_weights is used by kRelational only.
+  UpdateDiagnostics ComputeLossAndGradients(UpdateRule rule, const std::vector<AgentNetworks<Scalar>>& team,
+                                            const JointBatch<Scalar>& batch, std::span<const double> team_weights,
+                                            Rng& rng);
+  const Vector<Scalar>& gradient(int agent) const { return agents_[agent].gradient; }
+
+ private:
+  struct AgentWorkspace {
+    MlpWorkspace<Scalar> prediction;
+    MlpWorkspace<Scalar> target;
+    Matrix<Scalar> phi;             // (K x B) phi(a_j)
+    Vector<Scalar> q;               // (B) Q_j(s_j, a_j)
+    Vector<Scalar> target_max;      // (B) max_a' Q_j^target(s'_j, a')
+    Vector<Scalar> d_q;             // (B) dLoss/dQ_j
+    Matrix<Scalar> d_coefficients;  // (K x B)
+    Vector<Scalar> gradient;        // (num_parameters)
+    bool in_loss = true;            // false when the agent's team weight is 0
+  };
+
+  UpdateDiagnostics Update(UpdateRule rule, std::vector<AgentNetworks<Scalar>>& team,
+                           const JointBatch<Scalar>& batch, std::span<const double> team_weights, Rng& rng);
+  void ParallelForAgents(int n, const std::function<void(int)>& fn);
+
+  UpdateOptions options_;
+  ThreadPool* pool_;
+  std::vector<AgentWorkspace> agents_;
+};
+
+extern template struct AgentNetworks<float>;
+extern template struct AgentNetworks<double>;
+extern template class TdUpdater<float>;
+extern template class TdUpdater<double>;
+
+}  // namespace rqf

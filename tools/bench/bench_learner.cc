@@ -1,0 +1,205 @@
+// rqf-bench-learner: the time of one full learner update of the paper's shape, RQF and IQF, beside the
+// same update written in PyTorch (tools/bench/run_torch_reference.sh), measured in the same run.
+//
+// Shape: 4 agents, observation 42, MLP 3 x 256 tanh, 6 coefficients (polynomial order 2, 2-d
+// actions), batch 512, 1000 random target actions. Prints a table and, as its last line, one JSON
+// object.
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cstdio>
+#include <memory>
+#include <regex>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+
+#include "common/td_update.h"
+#include "tools/bench/flop_peak.h"
+
+namespace rqf {
+namespace {
+
+struct Options {
+  int agents = 4;
+  int observation_dim = 42;
+  int hidden = 256;
+  int layers = 3;
+  int batch = 512;
+  int samples = 1000;
+  int threads = 0;  // 0: every hardware thread
+  int warmup = 5;
+  int updates = 20;
+  int repeats = 5;
+  bool torch = true;
+  std::string torch_script = std::string(RQF_SOURCE_DIR) + "/tools/bench/run_torch_reference.sh";
+};
+
+double Median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+// FLOPs of one update, counted as 2 per multiply-add of the matrix products: per agent, the
+// prediction's forward and backward (weight gradients of every layer, input gradients of all but the
+// first), the target's forward on s', and the (M x K) x (K x B) candidate values.
+double UpdateFlops(const Options& o, const MlpSpec& spec, int num_coefficients) {
+  const double macs = double(spec.forward_macs());
+  const double first_layer = double(spec.layer_input(0)) * spec.layer_output(0);
+  const double per_agent = 2.0 * o.batch * (3 * macs - first_layer) + 2.0 * o.samples * num_coefficients * o.batch;
+  return o.agents * per_agent;
+}
+
+struct Timing {
+  double median_ms = 0, min_ms = 0, max_ms = 0;
+};
+
+Timing TimeUpdates(const Options& o, UpdateRule rule, const QFunctionalSpec& spec, ThreadPool& pool) {
+  using Clock = std::chrono::steady_clock;
+  Rng rng(7);
+  auto team = MakeTeam<float>(o.agents, spec, AdamOptions{}, rng);
+  JointBatch<float> batch;
+  batch.Resize(o.agents, o.observation_dim, 2, o.batch);
+  for (int j = 0; j < o.agents; ++j) {
+    batch.observations[j].setRandom();
+    batch.next_observations[j].setRandom();
+    batch.actions[j].setRandom();
+  }
+  batch.rewards.setRandom();
+  for (int b = 0; b < o.batch; ++b) batch.terminals[b] = (b % 50 == 0) ? 1.f : 0.f;
+  UpdateOptions update_options;
+  update_options.maximizer.num_samples = o.samples;
+  TdUpdater<float> updater(update_options, &pool);
+  const RelationalGraph graph = RelationalGraph::PaperBefore(o.agents);
+  auto step = [&] {
+    if (rule == UpdateRule::kRelational) {
+      updater.RelationalUpdate(team, batch, graph, rng);
+    } else {
+      updater.IndependentUpdate(team, batch, rng);
+    }
+  };
+  for (int i = 0; i < o.warmup; ++i) step();
+  std::vector<double> per_update_ms;
+  for (int r = 0; r < o.repeats; ++r) {
+    const auto t0 = Clock::now();
+    for (int i = 0; i < o.updates; ++i) step();
+    per_update_ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count() / o.updates);
+  }
+  return {Median(per_update_ms), *std::min_element(per_update_ms.begin(), per_update_ms.end()),
+          *std::max_element(per_update_ms.begin(), per_update_ms.end())};
+}
+
+// Runs the PyTorch reference; returns its last output line (a JSON object) or "" if it failed.
+std::string RunTorchReference(const Options& o) {
+  const std::string command = fmt::format("bash '{}' --updates {} --algo both 2>&1", o.torch_script, o.updates * 2);
+  std::unique_ptr<FILE, int (*)(FILE*)> pipe(popen(command.c_str(), "r"), pclose);
+  if (!pipe) return "";
+  std::string output;
+  std::array<char, 4096> buffer;
+  while (fgets(buffer.data(), buffer.size(), pipe.get())) output += buffer.data();
+  const int status = pclose(pipe.release());
+  std::string last;
+  for (size_t begin = 0; begin < output.size();) {
+    size_t end = output.find('\n', begin);
+    if (end == std::string::npos) end = output.size();
+    std::string line = output.substr(begin, end - begin);
+    if (!line.empty()) last = line;
+    begin = end + 1;
+  }
+  if (status != 0 || last.empty() || last.front() != '{') {
+    fmt::print(stderr, "torch reference failed (status {}):\n{}\n", status, output);
+    return "";
+  }
+  return last;
+}
+
+// The value of "key" in a flat JSON object: a number or a string, without the quotes.
+std::string JsonField(const std::string& json, const std::string& key) {
+  const std::regex pattern("\"" + key + "\"\\s*:\\s*(\"([^\"]*)\"|[-+0-9.eE]+)");
+  std::smatch m;
+  if (!std::regex_search(json, m, pattern)) return "";
+  return m[2].matched ? m[2].str() : m[1].str();
+}
+
+int Main(int argc, char** argv) {
+  Options o;
+  CLI::App app{"rqf-bench-learner: ms per RQF and IQF update of the paper's shape, against PyTorch"};
+  app.add_option("--agents", o.agents, "number of agents")->check(CLI::PositiveNumber);
+  app.add_option("--batch", o.batch, "batch size")->check(CLI::PositiveNumber);
+  app.add_option("--hidden", o.hidden, "hidden layer width")->check(CLI::PositiveNumber);
+  app.add_option("--samples", o.samples, "random target actions per state")->check(CLI::PositiveNumber);
+  app.add_option("--threads", o.threads, "threads for the update (0: all hardware threads)")->check(CLI::NonNegativeNumber);
+  app.add_option("--updates", o.updates, "updates per timed repeat")->check(CLI::PositiveNumber);
+  app.add_option("--repeats", o.repeats, "timed repeats (the median is reported)")->check(CLI::PositiveNumber);
+  app.add_option("--warmup", o.warmup, "untimed updates first")->check(CLI::NonNegativeNumber);
+  app.add_flag("!--no-torch", o.torch, "skip the PyTorch reference");
+  app.add_option("--torch-script", o.torch_script, "the PyTorch reference's wrapper script");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  }
+
+  QFunctionalSpec spec;
+  spec.observation_dim = o.observation_dim;
+  spec.hidden_sizes.assign(o.layers, o.hidden);
+  ThreadPool pool(o.threads);
+  const int threads = pool.num_threads();
+  const double flops = UpdateFlops(o, spec.network_spec(), BasisSize(spec.basis.order, spec.basis.action_dim));
+
+  fmt::print("rqf-bench-learner: {} agents, obs {}, {} x {} tanh, K = 6, batch {}, {} target actions, {} thread(s)\n",
+             o.agents, o.observation_dim, o.layers, o.hidden, o.batch, o.samples, threads);
+  const double peak = bench::MeasureFmaPeakGflops(threads);
+  const Timing rqf = TimeUpdates(o, UpdateRule::kRelational, spec, pool);
+  const Timing iqf = TimeUpdates(o, UpdateRule::kIndependent, spec, pool);
+  const double gflops = flops / (rqf.median_ms * 1e-3) * 1e-9;
+
+  std::string torch_json;
+  double torch_rqf = 0, torch_iqf = 0;
+  if (o.torch) {
+    torch_json = RunTorchReference(o);
+    if (!torch_json.empty()) {
+      torch_rqf = std::stod(JsonField(torch_json, "torch_rqf_ms_per_update"));
+      torch_iqf = std::stod(JsonField(torch_json, "torch_iqf_ms_per_update"));
+    }
+  }
+
+  fmt::print("\n{:<28} {:>10} {:>10} {:>10}\n", "update", "median ms", "min ms", "max ms");
+  fmt::print("{:<28} {:>10.2f} {:>10.2f} {:>10.2f}\n", "rqf (C++, Eigen)", rqf.median_ms, rqf.min_ms, rqf.max_ms);
+  fmt::print("{:<28} {:>10.2f} {:>10.2f} {:>10.2f}\n", "iqf (C++, Eigen)", iqf.median_ms, iqf.min_ms, iqf.max_ms);
+  if (torch_rqf > 0) {
+    fmt::print("{:<28} {:>10.2f}\n", "rqf (PyTorch reference)", torch_rqf);
+    fmt::print("{:<28} {:>10.2f}\n", "iqf (PyTorch reference)", torch_iqf);
+    fmt::print("PyTorch configuration: torch {}, BLAS {}, OPENBLAS_CORETYPE {}, {} thread(s), {}\n",
+               JsonField(torch_json, "torch_version"), JsonField(torch_json, "blas"),
+               JsonField(torch_json, "openblas_coretype"), JsonField(torch_json, "threads"),
+               JsonField(torch_json, "formulation"));
+  }
+  fmt::print("FLOP per RQF update {:.3g}; achieved {:.1f} GFLOP/s; FMA peak of {} thread(s) {:.1f} GFLOP/s ({:.0f}%)\n",
+             flops, gflops, threads, peak, 100.0 * gflops / peak);
+
+  std::string json = fmt::format(
+      "{{\"rqf_ms_per_update\": {:.3f}, \"iqf_ms_per_update\": {:.3f}, \"gflops_achieved\": {:.1f}, "
+      "\"peak_gflops\": {:.1f}, \"fraction_of_peak\": {:.3f}, \"flops_per_update\": {:.4g}, \"threads\": {}, "
+      "\"batch\": {}, \"agents\": {}, \"target_samples\": {}",
+      rqf.median_ms, iqf.median_ms, gflops, peak, gflops / peak, flops, threads, o.batch, o.agents, o.samples);
+  if (torch_rqf > 0) {
+    json += fmt::format(
+        ", \"torch_ms_per_update\": {:.3f}, \"torch_iqf_ms_per_update\": {:.3f}, \"speedup_vs_torch\": {:.2f}, "
+        "\"iqf_speedup_vs_torch\": {:.2f}, \"torch_config\": \"{} {} {} threads={}\"",
+        torch_rqf, torch_iqf, torch_rqf / rqf.median_ms, torch_iqf / iqf.median_ms, JsonField(torch_json, "blas"),
+        JsonField(torch_json, "openblas_coretype"), JsonField(torch_json, "formulation"),
+        JsonField(torch_json, "threads"));
+  }
+  json += "}";
+  fmt::print("{}\n", json);
+  return 0;
+}
+
+}  // namespace
+}  // namespace rqf
+
+int main(int argc, char** argv) { return rqf::Main(argc, argv); }
