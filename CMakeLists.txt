@@ -14,9 +14,9 @@ option(RQF_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer"
 option(RQF_BENCHMARKS "Build the benchmarks in tools/bench" ON)
 option(RQF_TESTS "Build the tests" ON)
 
-# -Wno-maybe-uninitialized: GCC 12 reports false positives inside its own AVX-512 intrinsics headers
+# -Wno-(maybe-)uninitialized: GCC 12 reports false positives inside its own AVX-512 intrinsics headers
 # when Eigen uses them.
-add_compile_options(-Wall -Wextra -Wno-unused-parameter -Wno-maybe-uninitialized)
+add_compile_options(-Wall -Wextra -Wno-unused-parameter -Wno-maybe-uninitialized -Wno-uninitialized)
 if(RQF_NATIVE)
   add_compile_options(-march=native)
 endif()
