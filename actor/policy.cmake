@@ -1,3 +1,7 @@
 # rqf_policy: the acting policy (Q-functional greedy action + the paper's exploration); no MuJoCo.
 add_library(rqf_policy ${CMAKE_CURRENT_LIST_DIR}/acting_policy.cc)
 target_link_libraries(rqf_policy PUBLIC rqf_core)
+
+# rqf_actor_core: episodes of the Ant played by the acting policy, recorded as transitions; no DDS.
+add_library(rqf_actor_core ${CMAKE_CURRENT_LIST_DIR}/episode_runner.cc)
+target_link_libraries(rqf_actor_core PUBLIC rqf_env rqf_policy)
