@@ -11,6 +11,8 @@ packages=(
   libeigen3-dev
   # transport: Fast DDS 2.9, its code generator (Java) and CLI (discovery server, shm clean)
   libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools default-jre-headless
+  # a second DDS implementation, for the interoperability test of the wire types
+  cyclonedds-dev cyclonedds-tools
   # physics: MuJoCo 2.2 (its CMake target needs qhull's headers)
   libmujoco-dev libqhull-dev
   # on-disk schemas, logging, command lines

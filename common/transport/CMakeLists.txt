@@ -1,0 +1,14 @@
+# rqf_transport: the one wrapper of Fast DDS (participant, typed writers and readers, topic QoS).
+# Only this library includes Fast DDS headers; its public headers (participant.h, participant_flags.h,
+# writer.h, reader.h, topic.h, transport_status.h) do not.
+add_library(rqf_transport STATIC
+  transport_status.cc
+  topic.cc
+  dds_core.cc
+  participant.cc
+  writer.cc
+  reader.cc
+  participant_flags.cc)
+target_link_libraries(rqf_transport PUBLIC rqf_idl spdlog::spdlog PRIVATE fastrtps fastcdr CLI11::CLI11 Threads::Threads)
+target_compile_definitions(rqf_transport PRIVATE RQF_DDS_PROFILES_DIR="${PROJECT_SOURCE_DIR}/deploy/profiles")
+set_target_properties(rqf_transport PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -1,0 +1,23 @@
+#include "common/transport/participant_flags.h"
+
+#include <CLI/CLI.hpp>
+
+namespace rqf::transport {
+
+void AddParticipantFlags(CLI::App* app, ParticipantOptions* options) {
+  app->add_option("--dds-domain", options->domain_id,
+                  "DDS domain id (0..232); runs in different domains never meet")
+      ->capture_default_str();
+  app->add_option("--dds-prefix", options->topic_prefix,
+                  "Prefix of every topic name, e.g. rqf/ -> rqf/params")
+      ->capture_default_str();
+  app->add_option("--dds-profile", options->profile,
+                  "Transport profile: local, multihost, builtin or an XML file (default $RQF_DDS_PROFILE, "
+                  "else local)");
+  app->add_option("--dds-profiles-dir", options->profiles_dir,
+                  "Folder of the named profiles (default $RQF_DDS_PROFILES_DIR, else deploy/profiles)");
+  app->add_option("--discovery-server", options->discovery_server,
+                  "IP:port of a Fast DDS discovery server to join (default $RQF_DISCOVERY_SERVER)");
+}
+
+}  // namespace rqf::transport

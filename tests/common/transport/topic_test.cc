@@ -1,0 +1,75 @@
+#include "common/transport/topic.h"
+
+#include <memory>
+
+#include <gtest/gtest.h>
+
+#include "common/transport/participant.h"
+#include "common/transport/writer.h"
+#include "tests/common/transport/transport_test_support.h"
+
+namespace rqf::transport {
+namespace {
+
+TEST(TopicTest, EachWireTypeHasItsOwnTopic) {
+  EXPECT_EQ(TopicSuffix(TopicOf<TransitionBatch>::kTopic), "transitions");
+  EXPECT_EQ(TopicSuffix(TopicOf<EpisodeReport>::kTopic), "episodes");
+  EXPECT_EQ(TopicSuffix(TopicOf<Params>::kTopic), "params");
+  EXPECT_EQ(TopicSuffix(TopicOf<Control>::kTopic), "control");
+  EXPECT_EQ(TopicSuffix(TopicOf<Status>::kTopic), "status");
+}
+
+TEST(TopicTest, DefaultQosIsTheDesignedContract) {
+  const TopicQos transitions = DefaultQos<TransitionBatch>();
+  EXPECT_EQ(transitions.reliability, Reliability::kReliable);
+  EXPECT_EQ(transitions.history, History::kKeepAll);
+  EXPECT_EQ(transitions.durability, Durability::kVolatile);
+  EXPECT_GT(transitions.writer_max_samples, 0);
+
+  const TopicQos params = DefaultQos<Params>();
+  EXPECT_EQ(params.reliability, Reliability::kReliable);
+  EXPECT_EQ(params.durability, Durability::kTransientLocal);
+  EXPECT_EQ(params.history, History::kKeepLast);
+  EXPECT_EQ(params.depth, 1);
+
+  const TopicQos control = DefaultQos<Control>();
+  EXPECT_EQ(control.durability, Durability::kTransientLocal);
+  EXPECT_EQ(control.depth, 1);
+
+  EXPECT_EQ(DefaultQos<EpisodeReport>().history, History::kKeepAll);
+  EXPECT_EQ(DefaultQos<Status>().reliability, Reliability::kBestEffort);
+  for (Topic topic :
+       {Topic::kTransitions, Topic::kEpisodes, Topic::kParams, Topic::kControl, Topic::kStatus}) {
+    EXPECT_TRUE(DefaultQos(topic).Validate().ok()) << TopicSuffix(topic);
+  }
+}
+
+TEST(TopicTest, KeepAllWithoutReliabilityIsRejected) {
+  TopicQos qos = DefaultQos<TransitionBatch>();
+  qos.reliability = Reliability::kBestEffort;
+  EXPECT_EQ(qos.Validate().code(), TransportCode::kInvalidArgument);
+}
+
+TEST(TopicTest, ZeroDepthAndZeroLimitsAreRejected) {
+  TopicQos keep_last = DefaultQos<Params>();
+  keep_last.depth = 0;
+  EXPECT_EQ(keep_last.Validate().code(), TransportCode::kInvalidArgument);
+  TopicQos keep_all = DefaultQos<TransitionBatch>();
+  keep_all.reader_max_samples = 0;
+  EXPECT_EQ(keep_all.Validate().code(), TransportCode::kInvalidArgument);
+}
+
+TEST(TopicTest, WriterWithInvalidQosIsNotCreated) {
+  std::unique_ptr<Participant> participant;
+  ASSERT_TRUE(Participant::Create(testing::TestParticipantOptions("qos"), &participant).ok());
+  TopicQos qos = DefaultQos<TransitionBatch>();
+  qos.writer_max_samples = -1;
+  std::unique_ptr<Writer<TransitionBatch>> writer;
+  TransportStatus status = Writer<TransitionBatch>::Create(*participant, qos, &writer);
+  EXPECT_EQ(status.code(), TransportCode::kInvalidArgument);
+  EXPECT_NE(status.message().find("transitions"), std::string::npos) << status.ToString();
+  EXPECT_EQ(writer, nullptr);
+}
+
+}  // namespace
+}  // namespace rqf::transport

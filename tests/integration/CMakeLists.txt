@@ -1,0 +1,29 @@
+# Two-process tests of the DDS transport (label integration): the test binary subscribes and spawns
+# a publisher executable; real Fast DDS between real processes, shared memory and loopback only.
+add_executable(rqf_dds_test_publisher dds_test_publisher_main.cc)
+target_link_libraries(rqf_dds_test_publisher PRIVATE rqf_transport_test_support CLI11::CLI11)
+
+rqf_add_test(NAME dds_two_process_test SOURCES dds_two_process_test.cc child_process.cc
+             LIBS rqf_transport_test_support LABELS integration TIMEOUT 300)
+target_compile_definitions(dds_two_process_test PRIVATE
+                           RQF_DDS_TEST_PUBLISHER="$<TARGET_FILE:rqf_dds_test_publisher>")
+add_dependencies(dds_two_process_test rqf_dds_test_publisher)
+
+# Interoperability: a Cyclone DDS reader, built from idl/status.idl by Cyclone's own idlc, reads what
+# the Fast DDS wrapper writes. Only where Cyclone DDS is installed (deploy/setup.sh installs it).
+find_package(CycloneDDS QUIET)
+if(CycloneDDS_FOUND)
+  enable_language(C)
+  idlc_generate(TARGET rqf_cyclone_status_type FILES ${PROJECT_SOURCE_DIR}/idl/status.idl)
+  add_executable(rqf_cyclone_status_reader cyclone_status_reader_main.c)
+  target_link_libraries(rqf_cyclone_status_reader PRIVATE rqf_cyclone_status_type CycloneDDS::ddsc)
+  set_source_files_properties(cyclone_status_reader_main.c PROPERTIES COMPILE_OPTIONS "-Wno-unused-parameter")
+
+  rqf_add_test(NAME dds_cyclone_interop_test SOURCES dds_cyclone_interop_test.cc child_process.cc
+               LIBS rqf_transport_test_support LABELS integration TIMEOUT 120)
+  target_compile_definitions(dds_cyclone_interop_test PRIVATE
+                             RQF_CYCLONE_STATUS_READER="$<TARGET_FILE:rqf_cyclone_status_reader>")
+  add_dependencies(dds_cyclone_interop_test rqf_cyclone_status_reader)
+else()
+  message(STATUS "Cyclone DDS not found: dds_cyclone_interop_test is not built")
+endif()
