@@ -1,0 +1,101 @@
+// The configs in configs/ load, validate and say what their comments promise.
+#include <filesystem>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "common/config/config_hash.h"
+#include "common/config/config_loader.h"
+
+namespace rqf {
+namespace {
+
+const std::filesystem::path kConfigs = std::filesystem::path(RQF_SOURCE_DIR) / "configs";
+
+config::RunConfig MustLoad(const std::string& name) {
+  auto config = LoadRunConfig(kConfigs / name);
+  EXPECT_TRUE(config.ok()) << config.status().ToString();
+  return config.ok() ? *config : config::RunConfig();
+}
+
+TEST(ShippedConfigsTest, EveryConfigInTheFolderLoadsAndValidates) {
+  int loaded = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(kConfigs)) {
+    if (entry.path().extension() != ".textproto") continue;
+    auto config = LoadRunConfig(entry.path());
+    EXPECT_TRUE(config.ok()) << entry.path() << ": " << config.status().ToString();
+    ++loaded;
+  }
+  EXPECT_GE(loaded, 3);
+}
+
+TEST(ShippedConfigsTest, PaperRqfHasThePapersHyperparametersAndSchedule) {
+  const config::RunConfig config = MustLoad("paper-rqf.textproto");
+  EXPECT_EQ(config.learner().algorithm(), config::LearnerConfig::RQF);
+  EXPECT_THAT(config.network().hidden_sizes(), ::testing::ElementsAre(256, 256, 256));
+  EXPECT_EQ(config.network().activation(), config::TANH);
+  EXPECT_EQ(config.network().basis(), config::POLYNOMIAL);
+  EXPECT_EQ(config.network().basis_order(), 2);
+  EXPECT_EQ(config.learner().replay_capacity(), 500000);
+  EXPECT_EQ(config.learner().batch_size(), 512);
+  EXPECT_EQ(config.learner().learning_rate(), 1e-4);
+  EXPECT_EQ(config.learner().tau(), 0.01);
+  EXPECT_EQ(config.learner().gamma(), 0.99);
+  EXPECT_EQ(config.learner().env_steps_per_update(), 10);
+  EXPECT_EQ(config.exploration().gaussian_sigma(), 0.1);
+  EXPECT_EQ(config.env().episode_steps(), 100);
+  EXPECT_EQ(config.env().stable_reward(), 0.01);
+  EXPECT_EQ(config.env().flip_penalty(), 100);
+  EXPECT_EQ(config.total_training_episodes(), 60000);
+  EXPECT_EQ(config.evaluation().every_episodes(), 100);
+  EXPECT_EQ(config.evaluation().episodes_per_round(), 100);
+  EXPECT_EQ(config.evaluation().final_test_episodes(), 1000);
+  EXPECT_EQ(config.initial_graph().preset(), config::GraphConfig::PAPER_BEFORE);
+  ASSERT_EQ(config.schedule().event_size(), 1);
+  const config::ScheduleEvent& event = config.schedule().event(0);
+  EXPECT_EQ(event.at_episode(), 30000);
+  ASSERT_EQ(event.malfunction_size(), 1);
+  EXPECT_EQ(event.malfunction(0).agent(), 0);
+  EXPECT_EQ(event.malfunction(0).mode(), config::MalfunctionConfig::ZERO_ACTION);
+  EXPECT_EQ(event.graph().preset(), config::GraphConfig::PAPER_AFTER);
+  EXPECT_EQ(event.graph().agent(), 0);
+}
+
+TEST(ShippedConfigsTest, PaperIqfDiffersFromPaperRqfOnlyInAlgorithmAndName) {
+  config::RunConfig rqf = MustLoad("paper-rqf.textproto");
+  config::RunConfig iqf = MustLoad("paper-iqf.textproto");
+  EXPECT_EQ(iqf.learner().algorithm(), config::LearnerConfig::IQF);
+  EXPECT_NE(ConfigHash(rqf), ConfigHash(iqf));
+  rqf.mutable_learner()->set_algorithm(config::LearnerConfig::IQF);
+  rqf.mutable_run()->set_name(iqf.run().name());
+  EXPECT_EQ(rqf.SerializeAsString(), iqf.SerializeAsString());
+}
+
+TEST(ShippedConfigsTest, SmokeIsSmallWithTheMalfunctionAndGraphSwitchMidway) {
+  const config::RunConfig config = MustLoad("smoke.textproto");
+  EXPECT_LE(config.total_training_episodes(), 100);
+  EXPECT_GE(config.total_training_episodes(), 60);
+  ASSERT_EQ(config.schedule().event_size(), 1);
+  const config::ScheduleEvent& event = config.schedule().event(0);
+  EXPECT_EQ(event.at_episode(), config.total_training_episodes() / 2);
+  EXPECT_EQ(event.malfunction_size(), 1);
+  EXPECT_TRUE(event.has_graph());
+  EXPECT_GT(config.evaluation().every_episodes(), 0);
+  EXPECT_LT(config.evaluation().every_episodes(), event.at_episode());  // a round before the malfunction
+  EXPECT_EQ(config.actors().num_train_actors(), 2);
+  EXPECT_EQ(config.actors().num_eval_actors(), 1);
+  EXPECT_EQ(config.learner().env_steps_per_update(), 10);  // the paper's update-to-data ratio
+  // Checkpoints happen during the run: updates = episodes * steps / env_steps_per_update.
+  const int64_t updates = (config.total_training_episodes() * config.env().episode_steps() -
+                           config.learner().warmup_env_steps()) /
+                          config.learner().env_steps_per_update();
+  EXPECT_GT(updates, 2 * config.learner().checkpoint_every_updates());
+  EXPECT_NE(config.transport().domain_id(), MustLoad("paper-rqf.textproto").transport().domain_id());
+}
+
+TEST(ShippedConfigsTest, ShippedConfigsHashDifferently) {
+  EXPECT_NE(ConfigHash(MustLoad("smoke.textproto")), ConfigHash(MustLoad("paper-rqf.textproto")));
+}
+
+}  // namespace
+}  // namespace rqf
