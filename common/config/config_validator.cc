@@ -144,10 +144,10 @@ void CheckNetwork(Checker& check, const config::RunConfig& config) {
                        1);
       break;
     case config::ActionMaximizerConfig::kExactQuadratic:
-      if (network.basis() == config::FOURIER || network.basis_order() != 2) {
+      if (network.basis() != config::POLYNOMIAL || network.basis_order() != 2) {
         check.Add(
             "action_maximizer.exact_quadratic",
-            "needs a quadratic Q: network.basis POLYNOMIAL or LEGENDRE with network.basis_order 2, got " +
+            "needs the quadratic polynomial Q: network.basis POLYNOMIAL with network.basis_order 2, got " +
                 config::BasisFamily_Name(network.basis()) + " of order " +
                 std::to_string(network.basis_order()));
       }
