@@ -1,6 +1,9 @@
 #include "actor/acting_policy.h"
 
 #include <algorithm>
+#include <cstdlib>
+
+#include <spdlog/spdlog.h>
 
 namespace rqf {
 namespace {
@@ -27,18 +30,33 @@ bool ActingPolicy::SetWeights(int agent, std::span<const float> parameters) {
 
 void ActingPolicy::Greedy(const MatrixRef<float>& observations, Rng& rng, Matrix<float>* actions) {
   const int n = num_agents();
-  coefficients_.resize(agents_[0].num_coefficients(), n);
-  for (int j = 0; j < n; ++j) {
-    agents_[j].Coefficients(observations.col(j), &workspace_);
-    coefficients_.col(j) = workspace_.output();
+  const Eigen::Index envs = observations.cols() / n;
+  if (envs < 1 || envs * n != observations.cols()) {
+    spdlog::critical("ActingPolicy: {} observation columns for {} agents", observations.cols(), n);
+    std::abort();
   }
-  maximizer_.Maximize(coefficients_, rng, &values_, actions);
+  coefficients_.resize(agents_[0].num_coefficients(), n * envs);
+  for (int j = 0; j < n; ++j) {
+    if (envs == 1) {
+      agents_[j].Coefficients(observations.col(j), &workspace_);
+    } else {
+      agent_observations_.resize(observations.rows(), envs);
+      for (Eigen::Index e = 0; e < envs; ++e) agent_observations_.col(e) = observations.col(e * n + j);
+      agents_[j].Coefficients(agent_observations_, &workspace_);
+    }
+    coefficients_.middleCols(j * envs, envs) = workspace_.output();
+  }
+  maximizer_.Maximize(coefficients_, rng, &values_, &best_actions_);
+  actions->resize(best_actions_.rows(), n * envs);
+  for (int j = 0; j < n; ++j) {
+    for (Eigen::Index e = 0; e < envs; ++e) actions->col(e * n + j) = best_actions_.col(j * envs + e);
+  }
 }
 
 void ActingPolicy::Act(const MatrixRef<float>& observations, const ExplorationOptions& exploration, Rng& rng,
                        Matrix<float>* actions) {
   Greedy(observations, rng, actions);
-  for (int j = 0; j < num_agents(); ++j) {
+  for (Eigen::Index j = 0; j < actions->cols(); ++j) {
     if (exploration.epsilon > 0.0 && rng.Uniform() < exploration.epsilon) {
       for (Eigen::Index k = 0; k < actions->rows(); ++k) (*actions)(k, j) = float(rng.Uniform(-1.0, 1.0));
       continue;

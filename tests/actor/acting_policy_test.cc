@@ -98,3 +98,25 @@ TEST(ActingPolicyTest, RejectsWeightsOfTheWrongSize) {
 
 }  // namespace
 }  // namespace rqf
+
+namespace rqf {
+namespace {
+
+TEST(ActingPolicyTest, OneCallOverManyEnvironmentsEqualsOneCallPerEnvironment) {
+  QFunctionalSpec spec = SmallSpec();
+  ActingPolicy policy(3, spec, {MaximizerMethod::kExactQuadratic});
+  Rng init(8);
+  for (int j = 0; j < 3; ++j) policy.agent(j).network().Initialize(init);
+  const int envs = 5;
+  Matrix<float> obs = Matrix<float>::Random(6, 3 * envs), batched, single;
+  Rng rng(9);
+  policy.Greedy(obs, rng, &batched);
+  ASSERT_EQ(batched.cols(), 3 * envs);
+  for (int e = 0; e < envs; ++e) {
+    policy.Greedy(obs.middleCols(e * 3, 3), rng, &single);
+    EXPECT_TRUE(batched.middleCols(e * 3, 3).isApprox(single, 1e-5f)) << "environment " << e;
+  }
+}
+
+}  // namespace
+}  // namespace rqf

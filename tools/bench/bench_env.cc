@@ -110,9 +110,9 @@ JointAction UniformAction(Rng& rng) {
   return a;
 }
 
-// The four agents' greedy policy. K = 1: the actor's ActingPolicy::Greedy. K > 1: per agent one network pass
-// on its K observations (batch K: the weights are read once for all K), then one maximisation over all 4K
-// coefficient columns (random search: one candidate set of 1000 actions per call, shared by all columns).
+// The four agents' greedy policy over K environments: the actor's ActingPolicy::Greedy, which runs each
+// agent's network once on its K observations (batch K: the weights are read once for all K) and then one
+// maximisation over all 4K coefficient columns (random search: one candidate set of 1000 actions per call).
 class GreedyPolicy {
  public:
   static QFunctionalSpec Spec() {
@@ -122,58 +122,37 @@ class GreedyPolicy {
   }
 
   GreedyPolicy(MaximizerMethod method, int num_envs, std::uint64_t seed)
-      : num_envs_(num_envs), rng_(seed), acting_(kNumAgents, Spec(), MaximizerSpec{method, 1000}) {
+      : rng_(seed), acting_(kNumAgents, Spec(), MaximizerSpec{method, 1000}) {
     for (int agent = 0; agent < kNumAgents; ++agent) {
       Rng init = rng_.Derive(agent);
       acting_.agent(agent).network().Initialize(init);
     }
-    workspaces_.resize(kNumAgents);
-    maximizer_ =
-        std::make_unique<ActionMaximizer<float>>(acting_.agent(0).basis(), MaximizerSpec{method, 1000});
-    observations_.resize(kObsDim, std::max(num_envs, kNumAgents));
-    coefficients_.resize(acting_.agent(0).num_coefficients(), kNumAgents * num_envs);
+    observations_.resize(kObsDim, kNumAgents * num_envs);
   }
 
   // observations: (K) joint observations; writes (K) joint actions.
   void Act(const std::vector<JointObservation>& observations, std::vector<JointAction>* actions) {
-    const int k_envs = num_envs_;
-    actions->resize(k_envs);
-    if (k_envs == 1) {
-      // One env: exactly the actor's code path (ActingPolicy::Greedy, agents as columns).
+    const int k_envs = static_cast<int>(observations.size());
+    for (int k = 0; k < k_envs; ++k) {
       for (int agent = 0; agent < kNumAgents; ++agent) {
-        std::copy(observations[0][agent].begin(), observations[0][agent].end(),
-                  observations_.col(agent).data());
+        std::copy(observations[k][agent].begin(), observations[k][agent].end(),
+                  observations_.col(k * kNumAgents + agent).data());
       }
-      acting_.Greedy(observations_, rng_, &best_actions_);
-    } else {
-      for (int agent = 0; agent < kNumAgents; ++agent) {
-        for (int k = 0; k < k_envs; ++k) {
-          std::copy(observations[k][agent].begin(), observations[k][agent].end(),
-                    observations_.col(k).data());
-        }
-        acting_.agent(agent).Coefficients(observations_, &workspaces_[agent]);
-        coefficients_.middleCols(agent * k_envs, k_envs) = workspaces_[agent].output();
-      }
-      maximizer_->Maximize(coefficients_, rng_, &best_values_, &best_actions_);
     }
-    for (int agent = 0; agent < kNumAgents; ++agent) {
-      for (int k = 0; k < k_envs; ++k) {
-        for (int j = 0; j < kActionDim; ++j) (*actions)[k][agent][j] = best_actions_(j, agent * k_envs + k);
+    acting_.Greedy(observations_, rng_, &best_actions_);
+    actions->resize(k_envs);
+    for (int k = 0; k < k_envs; ++k) {
+      for (int agent = 0; agent < kNumAgents; ++agent) {
+        for (int j = 0; j < kActionDim; ++j) (*actions)[k][agent][j] = best_actions_(j, k * kNumAgents + agent);
       }
     }
   }
 
  private:
-  int num_envs_;
   Rng rng_;
-  ActingPolicy acting_;  // the four agents' Q-functionals
-  std::vector<MlpWorkspace<float>> workspaces_;
-  std::unique_ptr<ActionMaximizer<float>> maximizer_;
-  MatrixXf
-      observations_;  // (obs_dim x K): one agent's observations in the K envs; K = 1: one column per agent
-  MatrixXf coefficients_;  // (K_basis x 4K), column agent * K + k
-  VectorXf best_values_;   // (4K)
-  MatrixXf best_actions_;  // (action_dim x 4K)
+  ActingPolicy acting_;    // the four agents' Q-functionals
+  MatrixXf observations_;  // (obs_dim x 4K), column k * 4 + agent
+  MatrixXf best_actions_;  // (action_dim x 4K), same layout
 };
 
 struct ReturnEstimate {

@@ -88,11 +88,12 @@ TEST(ConfigValidatorTest, EnvironmentAndNetworkRanges) {
             "action_maximizer.random_search.num_samples must be >= 1, got 0");
 }
 
-TEST(ConfigValidatorTest, ExactMaximizerNeedsAQuadraticBasis) {
+TEST(ConfigValidatorTest, ExactMaximizerNeedsTheQuadraticPolynomialBasis) {
   EXPECT_THAT(Issues({"action_maximizer.exact_quadratic={}"}), IsEmpty());
-  EXPECT_THAT(Issues({"action_maximizer.exact_quadratic={}", "network.basis=legendre"}), IsEmpty());
+  EXPECT_THAT(OnlyIssue({"action_maximizer.exact_quadratic={}", "network.basis=legendre"}),
+              HasSubstr("got LEGENDRE of order 2"));
   EXPECT_THAT(OnlyIssue({"action_maximizer.exact_quadratic={}", "network.basis=fourier"}),
-              HasSubstr("action_maximizer.exact_quadratic needs a quadratic Q"));
+              HasSubstr("action_maximizer.exact_quadratic needs the quadratic polynomial Q"));
   EXPECT_THAT(OnlyIssue({"action_maximizer.exact_quadratic={}", "network.basis_order=3"}),
               HasSubstr("got POLYNOMIAL of order 3"));
 }
