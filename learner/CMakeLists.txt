@@ -5,3 +5,31 @@ add_library(rqf_learner_core
   rate_limiter.cc
 )
 target_link_libraries(rqf_learner_core PUBLIC rqf_core)
+
+# rqf_learner_engine: the whole learner without a transport (learner/learner_engine.h): sample
+# validation, schedule, epsilon, evaluation bookkeeping, metrics CSVs and checkpoints. It uses the plain
+# data classes generated from idl/*.idl (rqf_idl) as its inputs and outputs, and no DDS entity; the DDS
+# process and the in-process mode are thin shells around it.
+find_package(Protobuf REQUIRED)
+add_library(rqf_learner_state STATIC learner_state.proto)
+protobuf_generate(TARGET rqf_learner_state LANGUAGE cpp IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR}
+                  PROTOC_OUT_DIR ${PROJECT_BINARY_DIR}/learner)
+target_include_directories(rqf_learner_state PUBLIC ${PROJECT_BINARY_DIR})
+target_link_libraries(rqf_learner_state PUBLIC protobuf::libprotobuf)
+target_compile_options(rqf_learner_state PRIVATE -Wno-extra -Wno-unused-parameter)
+
+add_library(rqf_learner_engine STATIC
+  csv_writer.cc
+  epsilon_schedule.cc
+  evaluation_rounds.cc
+  experiment_schedule.cc
+  learner_checkpoint.cc
+  learner_engine.cc
+  learner_metrics.cc
+  log_throttle.cc
+  replay_snapshot.cc
+  round_statistics.cc
+  sample_validator.cc
+)
+target_link_libraries(rqf_learner_engine PUBLIC rqf_learner_core rqf_learner_state rqf_config rqf_schemas rqf_idl
+                      rqf_atomic_file spdlog::spdlog)

@@ -50,6 +50,8 @@ class ReplayBuffer {
   int64_t memory_bytes() const;
 
  private:
+  friend class ReplaySnapshot;  // learner/replay_snapshot.h: reads and restores the storage for checkpoints
+
   const int64_t capacity_;
   const ReplayShape shape_;
   mutable std::mutex mu_;

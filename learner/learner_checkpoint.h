@@ -1,0 +1,57 @@
+// The learner's checkpoint on disk: conversions between the learner's state and rqf.checkpoint messages
+// (idl/checkpoint.proto), and the files of one checkpoint in `<run dir>/checkpoints/`:
+//   ckpt-<updates, 12 digits>.binpb            the Checkpoint (binary protobuf), written LAST: it commits
+//   ckpt-<updates>.binpb.sidecar.binpb         LearnerSidecar (learner/learner_state.proto)
+//   ckpt-<updates>.binpb.replay                optional replay contents (learner/replay_snapshot.h)
+// Every file is written atomically (temp + fsync + rename), so a crash leaves the previous checkpoint
+// whole; a checkpoint file without its sidecar is never produced.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "common/relational_graph.h"
+#include "common/rng.h"
+#include "common/status.h"
+#include "common/td_update.h"
+#include "idl/checkpoint.pb.h"
+#include "learner/learner_state.pb.h"
+
+namespace rqf {
+
+inline constexpr uint32_t kCheckpointFormatVersion = 1;
+
+// One agent's networks and optimiser state.
+void EncodeAgent(int agent, const AgentNetworks<float>& networks, checkpoint::AgentState* state);
+// kFailedPrecondition if the layer sizes or parameter counts differ from `networks`'.
+Status DecodeAgent(const checkpoint::AgentState& state, AgentNetworks<float>* networks);
+
+// rqf::Rng's four 64-bit words, little-endian (32 bytes).
+std::string EncodeRngState(const Rng::State& state);
+StatusOr<Rng::State> DecodeRngState(const std::string& bytes);
+
+// The weight matrix w[i * N + j] of the graph; decoding keeps the edges of non-zero weight.
+void EncodeGraph(const RelationalGraph& graph, checkpoint::GraphState* state);
+StatusOr<RelationalGraph> DecodeGraph(const checkpoint::GraphState& state);
+
+struct CheckpointPaths {
+  std::filesystem::path checkpoint;
+  std::filesystem::path sidecar;
+  std::filesystem::path replay;
+};
+CheckpointPaths CheckpointPathsFor(const std::filesystem::path& dir, int64_t updates);
+CheckpointPaths CheckpointPathsFor(const std::filesystem::path& checkpoint_file);
+
+// Binary protobuf, atomically.
+Status WriteProtoFile(const google::protobuf::MessageLite& message, const std::filesystem::path& path);
+// kNotFound, kIoError, or kDataLoss when the bytes do not parse.
+Status ReadProtoFile(const std::filesystem::path& path, google::protobuf::MessageLite* message);
+
+// The newest checkpoint file (highest update count) in `dir`; kNotFound if there is none.
+StatusOr<std::filesystem::path> LatestCheckpoint(const std::filesystem::path& dir);
+// Deletes all but the newest `keep` checkpoints (with their sidecars and replay snapshots).
+Status PruneCheckpoints(const std::filesystem::path& dir, int keep);
+
+}  // namespace rqf

@@ -1,0 +1,750 @@
+#include "learner/learner_engine.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+
+#include <spdlog/spdlog.h>
+
+#include "common/config/config_hash.h"
+#include "learner/learner_checkpoint.h"
+#include "learner/replay_snapshot.h"
+
+namespace rqf {
+namespace {
+
+constexpr char kSampleRngName[] = "replay_sampler";
+constexpr char kUpdateRngName[] = "update";
+// Streams derived from the run seed (rqf::Rng::Derive): fixed numbers, so that a config gives one run.
+constexpr uint64_t kTeamStream = 1;
+constexpr uint64_t kSampleStream = 2;
+constexpr uint64_t kUpdateStream = 3;
+
+QFunctionalSpec SpecFromConfig(const config::RunConfig& config, const ReplayShape& shape) {
+  QFunctionalSpec spec;
+  spec.observation_dim = shape.observation_dim;
+  spec.hidden_sizes.assign(config.network().hidden_sizes().begin(), config.network().hidden_sizes().end());
+  spec.activation = config.network().activation() == config::RELU ? Activation::kRelu : Activation::kTanh;
+  switch (config.network().basis()) {
+    case config::LEGENDRE:
+      spec.basis.family = BasisFamily::kLegendre;
+      break;
+    case config::FOURIER:
+      spec.basis.family = BasisFamily::kFourier;
+      break;
+    default:
+      spec.basis.family = BasisFamily::kPolynomial;
+      break;
+  }
+  spec.basis.order = config.network().basis_order();
+  spec.basis.action_dim = shape.action_dim;
+  spec.basis.scale_by_inverse_norm = config.network().inverse_norm_scaling();
+  return spec;
+}
+
+AdamOptions AdamFromConfig(const config::LearnerConfig& learner) {
+  AdamOptions adam;
+  adam.learning_rate = learner.learning_rate();
+  adam.beta1 = learner.adam_beta1();
+  adam.beta2 = learner.adam_beta2();
+  adam.epsilon = learner.adam_epsilon();
+  return adam;
+}
+
+UpdateOptions UpdateFromConfig(const config::RunConfig& config) {
+  UpdateOptions update;
+  update.gamma = config.learner().gamma();
+  update.tau = config.learner().tau();
+  if (config.action_maximizer().has_exact_quadratic()) {
+    update.maximizer.method = MaximizerMethod::kExactQuadratic;
+  } else {
+    update.maximizer.method = MaximizerMethod::kRandomSearch;
+    update.maximizer.num_samples = config.action_maximizer().random_search().num_samples();
+  }
+  return update;
+}
+
+RateLimiterOptions LimiterFromConfig(const config::LearnerConfig& learner) {
+  RateLimiterOptions limiter;
+  limiter.env_steps_per_update = learner.env_steps_per_update();
+  limiter.warmup_env_steps = learner.warmup_env_steps();
+  // The config's tolerance is in env steps; the limiter's slack is in updates (rounded up).
+  limiter.slack_updates = (learner.rate_limiter_tolerance_env_steps() + learner.env_steps_per_update() - 1) /
+                          learner.env_steps_per_update();
+  limiter.asynchronous = learner.asynchronous();
+  return limiter;
+}
+
+uint8_t WireMalfunctionMode(config::MalfunctionConfig::Mode mode) {
+  switch (mode) {
+    case config::MalfunctionConfig::ZERO_ACTION:
+      return kMalfunctionZeroAction;
+    case config::MalfunctionConfig::LOCKED_JOINT:
+      return kMalfunctionLockedJoint;
+    case config::MalfunctionConfig::NOISY:
+      return kMalfunctionActionNoise;
+    // control.idl has no constant for INVERTED yet; its config value (4) travels as is.
+    case config::MalfunctionConfig::INVERTED:
+      return 4;
+  }
+  return kMalfunctionNone;
+}
+
+}  // namespace
+
+std::string LearnerEngineOptions::Validate() const {
+  if (run_id.empty()) return "run_id must not be empty";
+  if (shape.num_agents < 1 || shape.observation_dim < 1 || shape.action_dim < 1)
+    return "shape must be positive";
+  if (update_threads < 1) return "update_threads must be >= 1";
+  if (stats_every_updates < 1) return "stats_every_updates must be >= 1";
+  if (keep_checkpoints < 1) return "keep_checkpoints must be >= 1";
+  return "";
+}
+
+StatusOr<std::unique_ptr<LearnerEngine>> LearnerEngine::Create(const config::RunConfig& config,
+                                                               LearnerEngineOptions options) {
+  if (const std::string error = options.Validate(); !error.empty()) {
+    return InvalidArgumentError("learner options: " + error);
+  }
+  const QFunctionalSpec spec = SpecFromConfig(config, options.shape);
+  if (const std::string error = spec.Validate(); !error.empty())
+    return InvalidArgumentError("network: " + error);
+  if (const std::string error = UpdateFromConfig(config).maximizer.Validate(spec.basis); !error.empty()) {
+    return InvalidArgumentError("action_maximizer: " + error);
+  }
+  if (config.learner().replay_capacity() < 1 || config.learner().batch_size() < 1 ||
+      config.learner().env_steps_per_update() < 1 || config.learner().publish_every_updates() < 1) {
+    return InvalidArgumentError(
+        "learner: replay_capacity, batch_size, env_steps_per_update and "
+        "publish_every_updates must be >= 1 (is the config resolved?)");
+  }
+  auto schedule = ExperimentSchedule::Create(config, options.shape.num_agents);
+  if (!schedule.ok()) return schedule.status();
+  std::unique_ptr<LearnerEngine> engine(
+      new LearnerEngine(config, std::move(options), std::move(schedule).value()));
+  if (!engine->options_.run_dir.empty()) {
+    std::vector<std::string> reasons;
+    for (int r = 0; r < kNumRejectReasons; ++r) reasons.push_back(RejectReasonName(RejectReason(r)));
+    auto metrics = LearnerMetrics::Open(engine->options_.run_dir, engine->options_.shape.num_agents, reasons);
+    if (!metrics.ok()) return metrics.status();
+    engine->metrics_.emplace(std::move(metrics).value());
+  }
+  {
+    std::lock_guard<std::mutex> lock(engine->mu_);
+    engine->AdvanceLocked();  // events at episode 0
+  }
+  spdlog::info("learner: {} with {} agents, {} parameters each, replay {} ({:.1f} MB), config hash {}",
+               config::LearnerConfig::Algorithm_Name(engine->algorithm_), engine->team_.size(),
+               engine->team_[0].prediction.network().num_parameters(), engine->replay_.capacity(),
+               engine->replay_.memory_bytes() / 1e6, ConfigHashHex(engine->config_hash_));
+  return engine;
+}
+
+LearnerEngine::LearnerEngine(const config::RunConfig& config, LearnerEngineOptions options,
+                             ExperimentSchedule schedule)
+    : config_(config),
+      options_(std::move(options)),
+      config_hash_(ConfigHash(config)),
+      algorithm_(config.learner().algorithm()),
+      pool_(options_.update_threads > 1 ? std::make_unique<ThreadPool>(options_.update_threads) : nullptr),
+      validator_(SampleExpectations{options_.run_id, config_hash_, options_.shape}),
+      replay_(config.learner().replay_capacity(), options_.shape),
+      limiter_(LimiterFromConfig(config.learner())),
+      epsilon_(config.exploration()),
+      team_(MakeTeam<float>(options_.shape.num_agents, SpecFromConfig(config, options_.shape),
+                            AdamFromConfig(config.learner()), Rng(config.run().seed()).Derive(kTeamStream))),
+      updater_(UpdateFromConfig(config), pool_.get()),
+      sample_rng_(Rng(config.run().seed()).Derive(kSampleStream)),
+      update_rng_(Rng(config.run().seed()).Derive(kUpdateStream)),
+      schedule_(std::move(schedule)),
+      update_graph_(RelationalGraph::Identity(options_.shape.num_agents)),
+      eval_(config.evaluation().every_episodes(), config.evaluation().episodes_per_round(),
+            config.evaluation().trajectories_to_keep(), config.evaluation().final_test_episodes()) {
+  std::lock_guard<std::mutex> lock(mu_);
+  RefreshUpdateGraphLocked();
+}
+
+LearnerEngine::~LearnerEngine() {
+  Status status = FlushMetrics();
+  if (!status.ok()) spdlog::error("learner: {}", status.ToString());
+}
+
+void LearnerEngine::RefreshUpdateGraphLocked() {
+  update_graph_ = algorithm_ == config::LearnerConfig::SUM
+                      ? RelationalGraph::Identity(options_.shape.num_agents)
+                      : schedule_.graph();
+}
+
+void LearnerEngine::ReportMetricsError(const Status& status) const {
+  if (!status.ok()) spdlog::error("learner: metrics: {}", status.ToString());
+}
+
+std::optional<RejectReason> LearnerEngine::Ingest(const TransitionBatch& batch) {
+  if (auto reason = validator_.Check(batch)) return reason;
+  const ReplayShape& shape = options_.shape;
+  const int64_t obs_block = int64_t(shape.num_agents) * shape.observation_dim;
+  const int64_t action_block = int64_t(shape.num_agents) * shape.action_dim;
+  const int64_t steps = batch.num_steps();
+  // Step t of the batch is, per field, one contiguous (dim x num_agents) column-major block.
+  auto insert = [&](int64_t t) {
+    using ConstMap = Eigen::Map<const Matrix<float>>;
+    replay_.Insert(
+        ConstMap(batch.obs().data() + t * obs_block, shape.observation_dim, shape.num_agents),
+        ConstMap(batch.actions().data() + t * action_block, shape.action_dim, shape.num_agents),
+        batch.team_reward()[t], batch.terminal()[t],
+        ConstMap(batch.next_obs().data() + t * obs_block, shape.observation_dim, shape.num_agents));
+  };
+  if (config_.learner().lockstep()) {
+    std::lock_guard<std::mutex> update_lock(update_mu_);
+    for (int64_t t = 0; t < steps; ++t) {
+      insert(t);
+      limiter_.OnInserted(1);
+      while (limiter_.PendingUpdates() > 0) RunOneUpdateLocked();
+    }
+  } else {
+    for (int64_t t = 0; t < steps; ++t) insert(t);
+    limiter_.OnInserted(steps);
+  }
+  std::lock_guard<std::mutex> lock(mu_);
+  if (batch.policy_version() <= published_version_) {
+    window_.policy_lag += double(published_version_ - batch.policy_version());
+    ++window_.lag_batches;
+  }
+  return std::nullopt;
+}
+
+bool LearnerEngine::OnEpisode(const EpisodeReport& report) {
+  const std::string problem = CheckEpisodeReport(report, options_.run_id);
+  std::lock_guard<std::mutex> lock(mu_);
+  if (!problem.empty()) {
+    ++episodes_rejected_[problem];
+    int64_t suppressed = 0;
+    if (episode_log_throttle_.ShouldLog(problem, &suppressed)) {
+      spdlog::warn("learner: rejected an episode report of actor {}: {} ({} more since the last report)",
+                   report.actor_id(), problem, suppressed);
+    }
+    return false;
+  }
+  if (report.role() == kRoleEval) {
+    EvalEpisode episode;
+    episode.round_id = report.eval_round_id();
+    episode.policy_version = report.policy_version();
+    episode.episode_return = report.episode_return();
+    episode.length = report.length();
+    episode.flipped = report.flipped();
+    episode.trajectory_xy = &report.trajectory_xy();
+    bool counted = false;
+    auto result = eval_.AddEpisode(episode, &counted);
+    if (!counted) return false;
+    if (result) {
+      spdlog::info(
+          "learner: evaluation round {}{}: mean return {:.2f} +- {:.2f} (95% CI, t), stable {:.2f}, "
+          "version {}",
+          result->request.round_id, result->request.final_test ? " (final test)" : "", result->mean_return,
+          result->ci95, result->stable_fraction, result->request.pinned_version);
+      if (metrics_) ReportMetricsError(metrics_->AppendEval(*result));
+      if (result->request.final_test && global_episodes_ >= config_.total_training_episodes() &&
+          end_test_queued_ && !eval_.final_test_pending()) {
+        end_test_done_ = true;
+      }
+      last_eval_ = std::move(result);
+      AdvanceLocked();
+    }
+    return true;
+  }
+  // A training episode.
+  ++global_episodes_;
+  if (metrics_) {
+    TrainEpisodeRow row;
+    row.global_episode = global_episodes_;
+    row.actor = report.actor_id();
+    row.episode_return = report.episode_return();
+    row.length = report.length();
+    row.flipped = report.flipped();
+    row.r_stable = report.reward_terms().stable();
+    row.r_forward = report.reward_terms().forward();
+    row.r_control = report.reward_terms().control();
+    row.r_flip_penalty = report.reward_terms().flip_penalty();
+    row.epsilon = epsilon_.At(global_episodes_ - 1);
+    row.policy_version = report.policy_version();
+    row.malfunction = report.malfunction_in_force();
+    row.phase = schedule_.phase();
+    ReportMetricsError(metrics_->AppendTrain(row));
+  }
+  // A periodic round due at the very end is left to the end-of-training test when there is one.
+  const int64_t last_periodic =
+      config_.total_training_episodes() - (config_.evaluation().final_test_episodes() > 0 ? 1 : 0);
+  if (global_episodes_ <= last_periodic) eval_.OnTrainingEpisodes(global_episodes_);
+  AdvanceLocked();
+  return true;
+}
+
+void LearnerEngine::AdvanceLocked() {
+  const bool tests = config_.evaluation().final_test_episodes() > 0;
+  while (schedule_.NextEventDue(global_episodes_)) {
+    const int event = schedule_.next_event();
+    const bool ends_phase =
+        schedule_.NextEventChangesMalfunctions() && schedule_.NextEvent().at_episode() > 0;
+    if (tests && ends_phase) {
+      if (final_test_for_event_ != event) {
+        final_test_for_event_ = event;
+        eval_.QueueFinalTest(global_episodes_, schedule_.phase());
+        spdlog::info("learner: end of phase {} at episode {}: final test before schedule event {}",
+                     schedule_.phase(), global_episodes_, event);
+        break;
+      }
+      if (eval_.final_test_pending()) break;
+    }
+    schedule_.ApplyNextEvent();
+    RefreshUpdateGraphLocked();
+  }
+  if (global_episodes_ >= config_.total_training_episodes() && !end_test_queued_ &&
+      !schedule_.NextEventDue(global_episodes_)) {
+    end_test_queued_ = true;
+    if (!tests || !eval_.QueueFinalTest(global_episodes_, schedule_.phase())) end_test_done_ = true;
+    spdlog::info("learner: {} training episodes reached{}", global_episodes_,
+                 end_test_done_ ? "" : "; final test before stopping");
+  }
+  eval_.Activate(published_version_);
+}
+
+bool LearnerEngine::TrainingFrozenLocked() const {
+  return eval_.final_test_pending() || global_episodes_ >= config_.total_training_episodes();
+}
+
+bool LearnerEngine::DoneLocked() const { return end_test_done_ && eval_.idle(); }
+
+void LearnerEngine::RunOneUpdateLocked() {
+  RelationalGraph graph = RelationalGraph::Identity(options_.shape.num_agents);
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    graph = update_graph_;
+  }
+  replay_.Sample(config_.learner().batch_size(), sample_rng_, &batch_);
+  UpdateDiagnostics diagnostics = algorithm_ == config::LearnerConfig::IQF
+                                      ? updater_.IndependentUpdate(team_, batch_, update_rng_)
+                                      : updater_.RelationalUpdate(team_, batch_, graph, update_rng_);
+  limiter_.OnUpdated();
+  if (!std::isfinite(diagnostics.loss)) {
+    spdlog::error("learner: update {} gave a non-finite loss", limiter_.updates());
+  }
+  std::lock_guard<std::mutex> lock(mu_);
+  ++window_.updates;
+  window_.loss += diagnostics.loss;
+  window_.mean_q += diagnostics.mean_q;
+  window_.mean_abs_td += diagnostics.mean_abs_td;
+  window_.gradient_norm += diagnostics.gradient_norm;
+  last_update_ = std::move(diagnostics);
+  const int64_t updates = TotalUpdatesLocked();
+  if (updates % options_.stats_every_updates == 0) {
+    const auto now = std::chrono::steady_clock::now();
+    const double seconds = std::chrono::duration<double>(now - window_.start).count();
+    LearnerRow row;
+    row.updates = updates;
+    row.env_steps = env_steps_base_ + limiter_.inserted();
+    row.replay_size = replay_.size();
+    const double n = double(window_.updates);
+    row.loss = window_.loss / n;
+    row.mean_q = window_.mean_q / n;
+    row.mean_abs_td = window_.mean_abs_td / n;
+    row.gradient_norm = window_.gradient_norm / n;
+    row.team_weights = graph.team_weights();
+    if (algorithm_ == config::LearnerConfig::IQF) row.team_weights.assign(options_.shape.num_agents, 1.0);
+    row.updates_per_second = seconds > 0 ? n / seconds : 0;
+    row.policy_lag = window_.lag_batches > 0 ? window_.policy_lag / double(window_.lag_batches) : 0;
+    row.weights_version = published_version_;
+    row.rejected_by_reason = validator_.RejectedByReason();
+    if (metrics_) ReportMetricsError(metrics_->AppendLearner(row));
+    window_ = Window{};
+    window_.start = now;
+  }
+}
+
+int64_t LearnerEngine::RunPendingUpdates(int64_t max_updates) {
+  std::lock_guard<std::mutex> update_lock(update_mu_);
+  int64_t done = 0;
+  while (done < max_updates && limiter_.PendingUpdates() > 0) {
+    RunOneUpdateLocked();
+    ++done;
+  }
+  return done;
+}
+
+bool LearnerEngine::WaitForPendingUpdate(std::chrono::milliseconds timeout) {
+  return limiter_.WaitForPendingUpdate(timeout);
+}
+
+Params LearnerEngine::WeightsLocked(uint64_t version) const {
+  Params params;
+  params.run_id(options_.run_id);
+  params.version(version);
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    params.update_count(uint64_t(TotalUpdatesLocked()));
+  }
+  for (const AgentNetworks<float>& agent : team_) {
+    AgentWeights weights;
+    const MlpSpec& spec = agent.prediction.network().spec();
+    weights.layer_sizes().push_back(uint32_t(spec.input_dim));
+    for (int h : spec.hidden_sizes) weights.layer_sizes().push_back(uint32_t(h));
+    weights.layer_sizes().push_back(uint32_t(spec.output_dim));
+    const Vector<float>& p = agent.prediction.network().parameters();
+    weights.values().assign(p.data(), p.data() + p.size());
+    params.agents().push_back(std::move(weights));
+  }
+  return params;
+}
+
+std::optional<Params> LearnerEngine::MaybeWeights() {
+  std::lock_guard<std::mutex> update_lock(update_mu_);
+  const int64_t updates = limiter_.updates();
+  if (!publish_pending_ && updates - last_publish_updates_ < config_.learner().publish_every_updates()) {
+    return std::nullopt;
+  }
+  publish_pending_ = false;
+  last_publish_updates_ = updates;
+  uint64_t version;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    version = ++published_version_;
+    ++weights_published_;
+  }
+  Params params = WeightsLocked(version);
+  std::lock_guard<std::mutex> lock(mu_);
+  eval_.Activate(published_version_);  // a round may have waited for the first weights
+  return params;
+}
+
+Params LearnerEngine::CurrentWeights() const {
+  std::lock_guard<std::mutex> update_lock(update_mu_);
+  uint64_t version;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    version = published_version_;
+  }
+  return WeightsLocked(version);
+}
+
+Control LearnerEngine::ControlState() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  Control control;
+  control.run_id(options_.run_id);
+  control.config_hash(config_hash_);
+  const bool done = DoneLocked();
+  const int64_t env_steps = env_steps_base_ + limiter_.inserted();
+  if (done) {
+    control.phase(kPhaseDone);
+  } else if (TotalUpdatesLocked() == 0 && limiter_.inserted() < config_.learner().warmup_env_steps()) {
+    control.phase(kPhaseWarmup);
+  } else {
+    control.phase(kPhaseTraining);
+  }
+  control.global_episodes(uint64_t(global_episodes_));
+  control.global_env_steps(uint64_t(env_steps));
+  control.epsilon(float(epsilon_.At(global_episodes_)));
+  for (const RelationalEdge& edge : update_graph_.edges()) {
+    GraphEdge wire;
+    wire.i(uint32_t(edge.from));
+    wire.j(uint32_t(edge.to));
+    wire.w(float(edge.weight));
+    control.graph_edges().push_back(wire);
+  }
+  for (const auto& [agent, m] : schedule_.malfunctions()) {
+    Malfunction wire;
+    wire.agent(uint32_t(agent));
+    wire.mode(WireMalfunctionMode(m.mode()));
+    wire.sigma(m.mode() == config::MalfunctionConfig::NOISY ? float(m.sigma()) : 0.0f);
+    control.malfunctions().push_back(wire);
+  }
+  const bool asynchronous = config_.learner().asynchronous();
+  control.rate_limited(!asynchronous);
+  // The credit of all actors together, shared evenly (rounded up) among the train actors: those the
+  // config announces (ids 0 .. num_train_actors - 1) and any other that has sent.
+  const bool frozen = TrainingFrozenLocked() || done;
+  const int64_t credit = frozen ? 0 : limiter_.InsertCredit();
+  std::map<uint32_t, ActorLedger> actors = validator_.actors();
+  for (int a = 0; a < config_.actors().num_train_actors(); ++a) actors.try_emplace(uint32_t(a));
+  const int64_t n = std::max<int64_t>(1, int64_t(actors.size()));
+  for (const auto& [id, ledger] : actors) {
+    InsertCredit wire;
+    wire.actor_id(id);
+    if (asynchronous && !frozen) {
+      wire.env_steps_allowed(std::numeric_limits<uint64_t>::max());
+    } else {
+      wire.env_steps_allowed(uint64_t(ledger.env_steps_received + (credit + n - 1) / n));
+    }
+    control.insert_credit().push_back(wire);
+  }
+  EvalRequest request;
+  if (const auto& active = eval_.active()) {
+    request.round_id(active->round_id);
+    request.pinned_version(active->pinned_version);
+    request.episodes(uint32_t(active->episodes));
+  }
+  control.eval_request(request);
+  control.stop(done);
+  return control;
+}
+
+LearnerStats LearnerEngine::Stats() const {
+  LearnerStats stats;
+  stats.rejected_by_reason = validator_.RejectedByReason();
+  stats.rejected_total = validator_.rejected_total();
+  stats.replay_size = replay_.size();
+  std::lock_guard<std::mutex> lock(mu_);
+  stats.updates = TotalUpdatesLocked();
+  stats.env_steps = env_steps_base_ + limiter_.inserted();
+  stats.global_episodes = global_episodes_;
+  stats.phase = schedule_.phase();
+  stats.epsilon = epsilon_.At(global_episodes_);
+  stats.weights_version = published_version_;
+  stats.weights_published = weights_published_;
+  stats.insert_credit = TrainingFrozenLocked() ? 0 : limiter_.InsertCredit();
+  stats.training_paused = eval_.final_test_pending();
+  stats.done = DoneLocked();
+  stats.eval_rounds_done = eval_.rounds_done();
+  stats.final_tests_done = eval_.final_tests_done();
+  stats.stale_eval_episodes = eval_.stale_episodes();
+  stats.last_eval = last_eval_;
+  stats.episodes_rejected = episodes_rejected_;
+  stats.last_update = last_update_;
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count();
+  stats.updates_per_second = seconds > 0 ? double(limiter_.updates() - updates_at_start_) / seconds : 0;
+  return stats;
+}
+
+bool LearnerEngine::done() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return DoneLocked();
+}
+
+Status LearnerEngine::FlushMetrics() {
+  std::lock_guard<std::mutex> lock(mu_);
+  return metrics_ ? metrics_->Flush() : Status::Ok();
+}
+
+Status LearnerEngine::MaybeCheckpoint() {
+  const int64_t every = config_.learner().checkpoint_every_updates();
+  if (every <= 0 || options_.run_dir.empty()) return Status::Ok();
+  {
+    std::lock_guard<std::mutex> update_lock(update_mu_);
+    if (limiter_.updates() - last_checkpoint_updates_ < every) return Status::Ok();
+  }
+  return WriteCheckpoint().status();
+}
+
+StatusOr<std::filesystem::path> LearnerEngine::WriteCheckpoint() {
+  if (options_.run_dir.empty()) return FailedPreconditionError("no run directory to write checkpoints into");
+  const std::filesystem::path dir = options_.run_dir / "checkpoints";
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) return IoError("cannot create " + dir.string() + ": " + ec.message());
+  int64_t updates;
+  {
+    std::lock_guard<std::mutex> update_lock(update_mu_);
+    std::lock_guard<std::mutex> lock(mu_);
+    updates = TotalUpdatesLocked();
+  }
+  const std::filesystem::path file = CheckpointPathsFor(dir, updates).checkpoint;
+  RQF_RETURN_IF_ERROR(SaveCheckpoint(file));
+  RQF_RETURN_IF_ERROR(PruneCheckpoints(dir, options_.keep_checkpoints));
+  return file;
+}
+
+Status LearnerEngine::SaveCheckpoint(const std::filesystem::path& checkpoint_file) {
+  const CheckpointPaths paths = CheckpointPathsFor(checkpoint_file);
+  std::lock_guard<std::mutex> update_lock(update_mu_);
+  checkpoint::Checkpoint ckpt;
+  learner::LearnerSidecar sidecar;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    ckpt.set_format_version(kCheckpointFormatVersion);
+    ckpt.set_run_id(options_.run_id);
+    *ckpt.mutable_config() = config_;
+    ckpt.set_config_hash(config_hash_);
+    ckpt.set_weights_version(published_version_);
+    checkpoint::Counters* counters = ckpt.mutable_counters();
+    counters->set_updates(TotalUpdatesLocked());
+    counters->set_global_episodes(global_episodes_);
+    counters->set_env_steps(env_steps_base_ + limiter_.inserted());
+    counters->set_transitions_inserted(env_steps_base_ + limiter_.inserted());
+    for (const auto& [reason, count] : validator_.RejectedByReason())
+      (*counters->mutable_rejected_by_reason())[reason] = count;
+    counters->set_eval_rounds_done(eval_.rounds_done());
+    counters->set_final_tests_done(eval_.final_tests_done());
+    counters->set_weights_published(weights_published_);
+    EncodeGraph(schedule_.graph(), ckpt.mutable_graph());
+    checkpoint::ScheduleState* schedule = ckpt.mutable_schedule();
+    schedule->set_next_event(schedule_.next_event());
+    schedule->set_phase(schedule_.phase());
+    for (const auto& [agent, m] : schedule_.malfunctions()) *schedule->add_malfunctions_in_force() = m;
+    sidecar.set_updates(TotalUpdatesLocked());
+    for (const auto& [id, ledger] : validator_.actors()) {
+      learner::ActorLedgerState* state = sidecar.add_actors();
+      state->set_actor_id(id);
+      state->set_next_sequence(ledger.next_sequence);
+      state->set_env_steps_received(ledger.env_steps_received);
+      state->set_batches_accepted(ledger.batches_accepted);
+      state->set_batches_lost(ledger.batches_lost);
+      state->set_restarts(ledger.restarts);
+    }
+    for (const auto& [reason, count] : episodes_rejected_)
+      (*sidecar.mutable_episodes_rejected())[reason] = count;
+    sidecar.set_stale_eval_episodes(eval_.stale_episodes());
+    sidecar.set_has_replay_snapshot(options_.snapshot_replay);
+    sidecar.set_limiter_inserted(limiter_.inserted());
+    sidecar.set_limiter_updates(limiter_.updates());
+    if (metrics_) RQF_RETURN_IF_ERROR(metrics_->Flush());
+  }
+  for (int j = 0; j < int(team_.size()); ++j) EncodeAgent(j, team_[j], ckpt.add_agents());
+  checkpoint::RngState* rng = ckpt.add_rng();
+  rng->set_name(kSampleRngName);
+  rng->set_state(EncodeRngState(sample_rng_.state()));
+  rng = ckpt.add_rng();
+  rng->set_name(kUpdateRngName);
+  rng->set_state(EncodeRngState(update_rng_.state()));
+  ckpt.set_written_unix_ns(std::chrono::duration_cast<std::chrono::nanoseconds>(
+                               std::chrono::system_clock::now().time_since_epoch())
+                               .count());
+  // The companions first, the checkpoint last: its presence commits the whole.
+  if (options_.snapshot_replay) RQF_RETURN_IF_ERROR(ReplaySnapshot::Write(replay_, paths.replay));
+  RQF_RETURN_IF_ERROR(WriteProtoFile(sidecar, paths.sidecar));
+  RQF_RETURN_IF_ERROR(WriteProtoFile(ckpt, paths.checkpoint));
+  last_checkpoint_updates_ = limiter_.updates();
+  spdlog::info("learner: checkpoint {} ({} updates, {} episodes)", paths.checkpoint.string(),
+               ckpt.counters().updates(), ckpt.counters().global_episodes());
+  return Status::Ok();
+}
+
+Status LearnerEngine::RestoreLatest() {
+  if (options_.run_dir.empty()) return FailedPreconditionError("no run directory to resume from");
+  RQF_ASSIGN_OR_RETURN(std::filesystem::path latest, LatestCheckpoint(options_.run_dir / "checkpoints"));
+  return Restore(latest);
+}
+
+Status LearnerEngine::Restore(const std::filesystem::path& checkpoint_file) {
+  const CheckpointPaths paths = CheckpointPathsFor(checkpoint_file);
+  checkpoint::Checkpoint ckpt;
+  RQF_RETURN_IF_ERROR(ReadProtoFile(paths.checkpoint, &ckpt));
+  learner::LearnerSidecar sidecar;
+  RQF_RETURN_IF_ERROR(ReadProtoFile(paths.sidecar, &sidecar));
+  const std::string where = "resuming from " + paths.checkpoint.string();
+  if (ckpt.format_version() != kCheckpointFormatVersion) {
+    return FailedPreconditionError(where + ": checkpoint format " + std::to_string(ckpt.format_version()) +
+                                   ", this learner reads " + std::to_string(kCheckpointFormatVersion));
+  }
+  if (ckpt.run_id() != options_.run_id) {
+    return FailedPreconditionError(where + ": the checkpoint is of run '" + ckpt.run_id() + "', not '" +
+                                   options_.run_id + "'");
+  }
+  if (ckpt.config_hash() != config_hash_) {
+    return FailedPreconditionError(where + ": config hash " + ConfigHashHex(ckpt.config_hash()) +
+                                   " differs from this run's " + ConfigHashHex(config_hash_));
+  }
+  if (sidecar.updates() != ckpt.counters().updates()) {
+    return DataLossError(where + ": the sidecar belongs to another checkpoint");
+  }
+  if (ckpt.agents_size() != int(team_.size())) {
+    return FailedPreconditionError(where + ": " + std::to_string(ckpt.agents_size()) + " agents, expected " +
+                                   std::to_string(team_.size()));
+  }
+  RQF_ASSIGN_OR_RETURN(RelationalGraph graph, DecodeGraph(ckpt.graph()));
+  std::map<std::string, Rng::State> rngs;
+  for (const checkpoint::RngState& rng : ckpt.rng()) {
+    RQF_ASSIGN_OR_RETURN(rngs[rng.name()], DecodeRngState(rng.state()));
+  }
+  if (!rngs.count(kSampleRngName) || !rngs.count(kUpdateRngName)) {
+    return DataLossError(where + ": an RNG state is missing");
+  }
+
+  std::lock_guard<std::mutex> update_lock(update_mu_);
+  if (limiter_.inserted() != 0 || limiter_.updates() != 0) {
+    return FailedPreconditionError(where + ": the learner has already ingested data");
+  }
+  // Decode into copies first so that a bad agent leaves the team as it was.
+  std::vector<AgentNetworks<float>> team = team_;
+  for (int j = 0; j < int(team.size()); ++j) RQF_RETURN_IF_ERROR(DecodeAgent(ckpt.agents(j), &team[j]));
+  const bool with_replay = sidecar.has_replay_snapshot() && options_.snapshot_replay;
+  if (with_replay) {
+    RQF_RETURN_IF_ERROR(ReplaySnapshot::Read(paths.replay, &replay_).Annotate(where));
+    if (replay_.inserted() != sidecar.limiter_inserted()) {
+      return DataLossError(where + ": the replay snapshot holds " + std::to_string(replay_.inserted()) +
+                           " inserts, the checkpoint counts " + std::to_string(sidecar.limiter_inserted()));
+    }
+  }
+  std::map<std::string, int64_t> rejected(ckpt.counters().rejected_by_reason().begin(),
+                                          ckpt.counters().rejected_by_reason().end());
+  std::map<uint32_t, ActorLedger> ledgers;
+  for (const learner::ActorLedgerState& state : sidecar.actors()) {
+    ActorLedger& ledger = ledgers[state.actor_id()];
+    ledger.next_sequence = state.next_sequence();
+    ledger.env_steps_received = state.env_steps_received();
+    ledger.batches_accepted = state.batches_accepted();
+    ledger.batches_lost = state.batches_lost();
+    ledger.restarts = state.restarts();
+  }
+  if (!validator_.Restore(rejected, ledgers)) return DataLossError(where + ": unknown rejection reason");
+
+  std::lock_guard<std::mutex> lock(mu_);
+  std::vector<config::MalfunctionConfig> malfunctions(ckpt.schedule().malfunctions_in_force().begin(),
+                                                      ckpt.schedule().malfunctions_in_force().end());
+  RQF_RETURN_IF_ERROR(
+      schedule_.Restore(ckpt.schedule().next_event(), ckpt.schedule().phase(), malfunctions, graph)
+          .Annotate(where));
+  team_ = std::move(team);
+  sample_rng_.set_state(rngs[kSampleRngName]);
+  update_rng_.set_state(rngs[kUpdateRngName]);
+  if (with_replay) {
+    limiter_.Restore(sidecar.limiter_inserted(), sidecar.limiter_updates());
+    updates_base_ = ckpt.counters().updates() - sidecar.limiter_updates();
+    env_steps_base_ = ckpt.counters().env_steps() - sidecar.limiter_inserted();
+  } else {
+    // Replay starts empty: the limiter counts afresh (warm-up again), the totals continue.
+    updates_base_ = ckpt.counters().updates();
+    env_steps_base_ = ckpt.counters().env_steps();
+  }
+  last_publish_updates_ = limiter_.updates();
+  last_checkpoint_updates_ = limiter_.updates();
+  updates_at_start_ = limiter_.updates();
+  started_ = std::chrono::steady_clock::now();
+  publish_pending_ = true;
+  published_version_ = ckpt.weights_version();
+  weights_published_ = ckpt.counters().weights_published();
+  global_episodes_ = ckpt.counters().global_episodes();
+  eval_.Restore(ckpt.counters().eval_rounds_done(), ckpt.counters().final_tests_done(), global_episodes_);
+  episodes_rejected_.clear();
+  for (const auto& [reason, count] : sidecar.episodes_rejected()) episodes_rejected_[reason] = count;
+  // Whether the end-of-training test was already done: one final test per phase-ending event applied,
+  // plus one at the end.
+  final_test_for_event_ = -1;
+  end_test_queued_ = false;
+  end_test_done_ = false;
+  if (global_episodes_ >= config_.total_training_episodes()) {
+    int64_t phase_tests = 0;
+    for (int e = 0; e < schedule_.next_event(); ++e) {
+      const config::ScheduleEvent& event = config_.schedule().event(e);
+      if (event.malfunction_size() > 0 && event.at_episode() > 0) ++phase_tests;
+    }
+    if (config_.evaluation().final_test_episodes() == 0 || ckpt.counters().final_tests_done() > phase_tests) {
+      end_test_queued_ = true;
+      end_test_done_ = true;
+    }
+  }
+  RefreshUpdateGraphLocked();
+  window_ = Window{};
+  if (metrics_) {
+    RQF_RETURN_IF_ERROR(metrics_->DropRowsAfter(
+        global_episodes_, ckpt.counters().eval_rounds_done() + ckpt.counters().final_tests_done(),
+        ckpt.counters().updates()));
+  }
+  AdvanceLocked();
+  spdlog::info("learner: resumed from {}: {} updates, {} episodes, {} env steps, weights version {}{}",
+               paths.checkpoint.string(), ckpt.counters().updates(), global_episodes_,
+               ckpt.counters().env_steps(), published_version_,
+               with_replay ? ", replay restored" : ", replay refills (warm-up again)");
+  return Status::Ok();
+}
+
+}  // namespace rqf

@@ -1,0 +1,229 @@
+// LearnerEngine: the whole learner of a run, free of any transport. A DDS process (rqf-learner) or an
+// in-process wiring of actor threads feeds it transition batches and episode reports, and takes from it
+// weights to publish and the control state to broadcast; both see the same behaviour.
+//
+// Data flow: Ingest(TransitionBatch) -> SampleValidator -> ReplayBuffer + RateLimiter ->
+// RunPendingUpdates (TdUpdater: RQF / IQF / sum) -> MaybeWeights (rqf::Params, versioned);
+// OnEpisode(EpisodeReport) -> global counters, train.csv, ExperimentSchedule (malfunctions, graph),
+// EvaluationRounds (eval.csv) -> ControlState (rqf::Control: phase, counters, epsilon, graph,
+// malfunctions, per-actor insert credit, eval request, stop).
+//
+// The run, step by step:
+//   - warm-up: no update until learner.warmup_env_steps joint transitions are in replay; then one update
+//     of learner.batch_size per learner.env_steps_per_update inserted env steps. The actors are held to
+//     that ratio by the insert credit (unless learner.asynchronous).
+//   - lockstep mode (learner.lockstep): the updates run inside Ingest, right after the insert that allows
+//     them, so that the same sequence of Ingest/OnEpisode calls and the same seed give bit-identical
+//     weights whatever the threads and clocks (RunPendingUpdates then finds nothing to do).
+//   - schedule: when the global training episode count reaches an event's at_episode the event applies;
+//     if the event changes a malfunction (ends a phase) and evaluation.final_test_episodes > 0, a final
+//     test round of the ending phase runs first, and train actors get no insert credit until it is done.
+//   - evaluation: every evaluation.every_episodes training episodes a round of episodes_per_round greedy
+//     episodes is requested with the latest published weights version pinned (EvaluationRounds).
+//   - end: at total_training_episodes the train actors get no more credit, a final test round runs (if
+//     configured), and then the control state says stop.
+//
+// Threads: Ingest, OnEpisode, ControlState, Stats and CurrentWeights may be called from any thread.
+// RunPendingUpdates, MaybeWeights, MaybeCheckpoint and WriteCheckpoint take the update lock and are meant
+// for one learner thread (they are safe, but serialise). Restore must be called before anything else.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "common/relational_graph.h"
+#include "common/rng.h"
+#include "common/status.h"
+#include "common/td_update.h"
+#include "common/thread_pool.h"
+#include "idl/config.pb.h"
+#include "idl/control.h"
+#include "idl/episode_report.h"
+#include "idl/params.h"
+#include "idl/transition_batch.h"
+#include "learner/epsilon_schedule.h"
+#include "learner/evaluation_rounds.h"
+#include "learner/experiment_schedule.h"
+#include "learner/learner_metrics.h"
+#include "learner/rate_limiter.h"
+#include "learner/replay_buffer.h"
+#include "learner/sample_validator.h"
+
+namespace rqf {
+
+struct LearnerEngineOptions {
+  // The run's id: every sample must carry it, and Control/Params carry it. Required.
+  std::string run_id;
+  // Where train.csv, eval.csv, learner.csv, trajectories/ and checkpoints/ go; empty = no files.
+  std::filesystem::path run_dir;
+  // The Ant 4x2: 4 agents with 42 observations and 2 actions each.
+  ReplayShape shape;
+  // Threads of the update, the caller's included (the agents run in parallel); 1 = no pool.
+  int update_threads = 1;
+  // A learner.csv row every this many updates.
+  int64_t stats_every_updates = 100;
+  // Checkpoints also hold the replay contents, so that a resume continues exactly (lockstep: bit for
+  // bit). Off by default: the paper's replay is ~0.7 GB per checkpoint; without it a resumed learner
+  // refills replay and waits for the warm-up again.
+  bool snapshot_replay = false;
+  // Checkpoints kept in checkpoints/ (older ones are deleted).
+  int keep_checkpoints = 3;
+
+  // Empty if valid, else a message naming the field.
+  std::string Validate() const;
+};
+
+struct LearnerStats {
+  int64_t updates = 0;
+  int64_t env_steps = 0;  // joint transitions inserted (accepted env steps), all time
+  int64_t replay_size = 0;
+  int64_t global_episodes = 0;  // training episodes counted
+  int phase = 0;                // schedule phase
+  double epsilon = 0;
+  uint64_t weights_version = 0;  // last published
+  int64_t weights_published = 0;
+  int64_t insert_credit = 0;     // env steps the actors may still send, all actors together
+  bool training_paused = false;  // a final test is pending: train actors get no credit
+  bool done = false;             // total_training_episodes reached and the final test done
+  int64_t eval_rounds_done = 0;
+  int64_t final_tests_done = 0;
+  int64_t stale_eval_episodes = 0;
+  std::optional<EvalRoundResult> last_eval;
+  std::map<std::string, int64_t> rejected_by_reason;  // transition batches
+  int64_t rejected_total = 0;
+  std::map<std::string, int64_t> episodes_rejected;  // episode reports
+  UpdateDiagnostics last_update;
+  double updates_per_second = 0;  // since the engine started or was restored
+};
+
+class LearnerEngine {
+ public:
+  // REQUIRES: `config` resolved and validated (common/config). Errors: options invalid, a graph of the
+  // config that cannot be built, the run directory not writable.
+  static StatusOr<std::unique_ptr<LearnerEngine>> Create(const config::RunConfig& config,
+                                                         LearnerEngineOptions options);
+  ~LearnerEngine();
+
+  // Validates `batch`; if accepted, inserts its steps into replay (and in lockstep mode runs the updates
+  // they allow). Returns nullopt if accepted, else the rejection reason (counted and logged).
+  std::optional<RejectReason> Ingest(const TransitionBatch& batch);
+
+  // Counts a train episode (train.csv, epsilon, schedule, evaluation) or adds an eval episode to the
+  // active round. Returns false if the report was rejected (another run, bad role or values) or, for
+  // eval, was stale (another round or version); either way it is counted.
+  bool OnEpisode(const EpisodeReport& report);
+
+  // Runs up to `max_updates` of the updates the rate limiter allows now; returns how many ran.
+  int64_t RunPendingUpdates(int64_t max_updates);
+  // Waits up to `timeout` for an update to become allowed; true if one is.
+  bool WaitForPendingUpdate(std::chrono::milliseconds timeout);
+
+  // The weights to publish, if due: at the first call, then every learner.publish_every_updates updates
+  // (and at the first call after Restore). Each returned Params has the next version (1, 2, ...).
+  std::optional<Params> MaybeWeights();
+  // The prediction networks now, tagged with the last published version (no new version).
+  Params CurrentWeights() const;
+
+  // The control state to broadcast now.
+  Control ControlState() const;
+  LearnerStats Stats() const;
+  bool done() const;
+
+  // Writes a checkpoint if learner.checkpoint_every_updates updates passed since the last one.
+  Status MaybeCheckpoint();
+  // Writes a checkpoint into <run_dir>/checkpoints now (REQUIRES: run_dir set); returns its path.
+  StatusOr<std::filesystem::path> WriteCheckpoint();
+  // Writes a checkpoint to `checkpoint_file` (its sidecar and replay snapshot next to it).
+  Status SaveCheckpoint(const std::filesystem::path& checkpoint_file);
+  // Continues from a checkpoint written by SaveCheckpoint. kFailedPrecondition if it belongs to another
+  // run id or config hash or has other shapes; kDataLoss if a file is corrupt. REQUIRES: nothing has been
+  // ingested yet. Metrics rows written after the checkpoint are dropped.
+  Status Restore(const std::filesystem::path& checkpoint_file);
+  // Restore from the newest checkpoint in <run_dir>/checkpoints; kNotFound if there is none.
+  Status RestoreLatest();
+
+  Status FlushMetrics();
+
+  // The run's config hash (ConfigHash of the resolved config), carried by every sample.
+  uint64_t config_hash() const { return config_hash_; }
+  const std::string& run_id() const { return options_.run_id; }
+  const config::RunConfig& config() const { return config_; }
+  // The team's networks. REQUIRES: no update running concurrently (tests, after the inputs).
+  const std::vector<AgentNetworks<float>>& team() const { return team_; }
+
+ private:
+  LearnerEngine(const config::RunConfig& config, LearnerEngineOptions options, ExperimentSchedule schedule);
+
+  // REQUIRES: update_mu_ held.
+  void RunOneUpdateLocked();
+  // REQUIRES: mu_ held. Applies due schedule events (or queues the final test that must come first),
+  // queues the end-of-training test, and activates the next eval round.
+  void AdvanceLocked();
+  // REQUIRES: mu_ held.
+  int64_t TotalUpdatesLocked() const { return updates_base_ + limiter_.updates(); }
+  bool TrainingFrozenLocked() const;
+  bool DoneLocked() const;
+  void RefreshUpdateGraphLocked();
+  void ReportMetricsError(const Status& status) const;
+  Params WeightsLocked(uint64_t version) const;  // REQUIRES: update_mu_ held
+
+  const config::RunConfig config_;
+  const LearnerEngineOptions options_;
+  const uint64_t config_hash_;
+  const config::LearnerConfig::Algorithm algorithm_;
+
+  std::unique_ptr<ThreadPool> pool_;
+  SampleValidator validator_;
+  ReplayBuffer replay_;
+  RateLimiter limiter_;
+  const EpsilonSchedule epsilon_;
+
+  // The update's state. Guarded by update_mu_ (lock order: update_mu_ before mu_).
+  mutable std::mutex update_mu_;
+  std::vector<AgentNetworks<float>> team_;
+  TdUpdater<float> updater_;
+  Rng sample_rng_;  // replay sampling
+  Rng update_rng_;  // the updater's (random-search candidates)
+  JointBatch<float> batch_;
+  int64_t last_publish_updates_ = 0;
+  int64_t last_checkpoint_updates_ = 0;
+  bool publish_pending_ = true;  // publish at the next MaybeWeights (start, restore)
+
+  // Bookkeeping. Guarded by mu_.
+  mutable std::mutex mu_;
+  ExperimentSchedule schedule_;
+  RelationalGraph update_graph_;  // the schedule's graph, or the identity for `sum`
+  EvaluationRounds eval_;
+  std::optional<EvalRoundResult> last_eval_;
+  std::optional<LearnerMetrics> metrics_;
+  int64_t global_episodes_ = 0;
+  int64_t updates_base_ = 0;    // updates before a restore whose replay was not restored
+  int64_t env_steps_base_ = 0;  // env steps likewise
+  uint64_t published_version_ = 0;
+  int64_t weights_published_ = 0;
+  int final_test_for_event_ = -1;  // the event whose end-of-phase test has been queued
+  bool end_test_queued_ = false;
+  bool end_test_done_ = false;
+  std::map<std::string, int64_t> episodes_rejected_;
+  LogThrottle episode_log_throttle_;
+  UpdateDiagnostics last_update_;
+  // learner.csv window: sums since the previous row.
+  struct Window {
+    int64_t updates = 0;
+    double loss = 0, mean_q = 0, mean_abs_td = 0, gradient_norm = 0;
+    double policy_lag = 0;
+    int64_t lag_batches = 0;
+    std::chrono::steady_clock::time_point start = std::chrono::steady_clock::now();
+  } window_;
+  std::chrono::steady_clock::time_point started_ = std::chrono::steady_clock::now();
+  int64_t updates_at_start_ = 0;
+};
+
+}  // namespace rqf

@@ -1,0 +1,113 @@
+#include "learner/learner_metrics.h"
+
+#include <string>
+
+#include "common/atomic_file.h"
+
+namespace rqf {
+namespace {
+
+std::vector<std::string> TrainColumns() {
+  return {"global_episode", "actor",       "return",    "length",         "flipped",
+          "r_stable",       "r_forward",   "r_control", "r_flip_penalty", "epsilon",
+          "policy_version", "malfunction", "phase"};
+}
+
+std::vector<std::string> EvalColumns() {
+  return {"round",  "global_episode",  "version",     "episodes",   "mean_return", "ci95",
+          "stddev", "stable_fraction", "mean_length", "final_test", "phase"};
+}
+
+std::vector<std::string> LearnerColumns(int num_agents, const std::vector<std::string>& reasons) {
+  std::vector<std::string> columns{"updates", "env_steps",   "replay_size", "loss",
+                                   "mean_q",  "mean_abs_td", "grad_norm"};
+  for (int j = 0; j < num_agents; ++j) columns.push_back("c_" + std::to_string(j));
+  for (const char* c : {"updates_per_s", "policy_lag", "weights_version", "rejected_total"})
+    columns.push_back(c);
+  for (const std::string& reason : reasons) columns.push_back("rejected_" + reason);
+  return columns;
+}
+
+std::string Int(int64_t v) { return std::to_string(v); }
+
+}  // namespace
+
+StatusOr<LearnerMetrics> LearnerMetrics::Open(const std::filesystem::path& run_dir, int num_agents,
+                                              const std::vector<std::string>& reject_reasons) {
+  std::error_code ec;
+  std::filesystem::create_directories(run_dir / "trajectories", ec);
+  if (ec) return IoError("cannot create " + (run_dir / "trajectories").string() + ": " + ec.message());
+  RQF_ASSIGN_OR_RETURN(CsvWriter train, CsvWriter::Open(run_dir / "train.csv", TrainColumns()));
+  RQF_ASSIGN_OR_RETURN(CsvWriter eval, CsvWriter::Open(run_dir / "eval.csv", EvalColumns()));
+  RQF_ASSIGN_OR_RETURN(CsvWriter learner,
+                       CsvWriter::Open(run_dir / "learner.csv", LearnerColumns(num_agents, reject_reasons)));
+  return LearnerMetrics(run_dir, std::move(train), std::move(eval), std::move(learner), reject_reasons);
+}
+
+Status LearnerMetrics::AppendTrain(const TrainEpisodeRow& row) {
+  RQF_RETURN_IF_ERROR(train_.AppendRow(
+      {Int(row.global_episode), Int(row.actor), CsvNumber(row.episode_return), Int(row.length),
+       row.flipped ? "1" : "0", CsvNumber(row.r_stable), CsvNumber(row.r_forward), CsvNumber(row.r_control),
+       CsvNumber(row.r_flip_penalty), CsvNumber(row.epsilon), Int(int64_t(row.policy_version)),
+       row.malfunction ? "1" : "0", Int(row.phase)}));
+  const auto now = std::chrono::steady_clock::now();
+  if (now - last_train_flush_ >= flush_interval_) {
+    last_train_flush_ = now;
+    return train_.Flush();
+  }
+  return Status::Ok();
+}
+
+Status LearnerMetrics::AppendEval(const EvalRoundResult& result) {
+  const EvalRoundRequest& r = result.request;
+  RQF_RETURN_IF_ERROR(
+      eval_.AppendRow({Int(int64_t(r.round_id)), Int(r.global_episode), Int(int64_t(r.pinned_version)),
+                       Int(result.episodes), CsvNumber(result.mean_return), CsvNumber(result.ci95),
+                       CsvNumber(result.stddev), CsvNumber(result.stable_fraction),
+                       CsvNumber(result.mean_length), r.final_test ? "1" : "0", Int(r.phase)}));
+  RQF_RETURN_IF_ERROR(eval_.Flush());
+  if (result.trajectories.empty()) return Status::Ok();
+  std::string text = "episode,step,x,y\n";
+  for (size_t e = 0; e < result.trajectories.size(); ++e) {
+    const std::vector<float>& xy = result.trajectories[e];
+    for (size_t t = 0; t + 1 < xy.size(); t += 2) {
+      text += std::to_string(e) + "," + std::to_string(t / 2) + "," + CsvNumber(xy[t]) + "," +
+              CsvNumber(xy[t + 1]) + "\n";
+    }
+  }
+  return WriteFileAtomically(run_dir_ / "trajectories" / ("round_" + std::to_string(r.round_id) + ".csv"),
+                             text);
+}
+
+Status LearnerMetrics::AppendLearner(const LearnerRow& row) {
+  std::vector<std::string> fields{
+      Int(row.updates),      Int(row.env_steps),         Int(row.replay_size),        CsvNumber(row.loss),
+      CsvNumber(row.mean_q), CsvNumber(row.mean_abs_td), CsvNumber(row.gradient_norm)};
+  for (double c : row.team_weights) fields.push_back(CsvNumber(c));
+  fields.push_back(CsvNumber(row.updates_per_second));
+  fields.push_back(CsvNumber(row.policy_lag));
+  fields.push_back(Int(int64_t(row.weights_version)));
+  int64_t total = 0;
+  for (const auto& [reason, count] : row.rejected_by_reason) total += count;
+  fields.push_back(Int(total));
+  for (const std::string& reason : reject_reasons_) {
+    auto it = row.rejected_by_reason.find(reason);
+    fields.push_back(Int(it == row.rejected_by_reason.end() ? 0 : it->second));
+  }
+  RQF_RETURN_IF_ERROR(learner_.AppendRow(fields));
+  return learner_.Flush();
+}
+
+Status LearnerMetrics::Flush() {
+  RQF_RETURN_IF_ERROR(train_.Flush());
+  RQF_RETURN_IF_ERROR(eval_.Flush());
+  return learner_.Flush();
+}
+
+Status LearnerMetrics::DropRowsAfter(int64_t global_episodes, int64_t eval_rounds, int64_t updates) {
+  RQF_RETURN_IF_ERROR(train_.DropRowsAfter(global_episodes));
+  RQF_RETURN_IF_ERROR(eval_.DropRowsAfter(eval_rounds));
+  return learner_.DropRowsAfter(updates);
+}
+
+}  // namespace rqf

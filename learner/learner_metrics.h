@@ -1,0 +1,86 @@
+// LearnerMetrics: the run's CSV metrics in the run directory, one file per kind of row:
+//   train.csv    one row per training episode (key: global_episode, the count including this episode)
+//   eval.csv     one row per finished evaluation round (key: round)
+//   learner.csv  one row every stats_every_updates updates (key: updates)
+//   trajectories/round_<round>.csv   the kept x-y torso paths of a round (episode, step, x, y)
+// The first column of each file is its key, so that a resumed run can drop the rows written after the
+// checkpoint it resumes from (DropRowsAfter) and continue without duplicates.
+//
+// Thread safety: none (the learner guards it).
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "common/status.h"
+#include "learner/csv_writer.h"
+#include "learner/evaluation_rounds.h"
+
+namespace rqf {
+
+struct TrainEpisodeRow {
+  int64_t global_episode = 0;
+  uint32_t actor = 0;
+  double episode_return = 0;
+  int64_t length = 0;
+  bool flipped = false;
+  double r_stable = 0, r_forward = 0, r_control = 0, r_flip_penalty = 0;  // summed over the episode
+  double epsilon = 0;  // the learner's epsilon when the episode was reported
+  uint64_t policy_version = 0;
+  bool malfunction = false;  // a malfunction was in force in the actor's environment
+  int phase = 0;
+};
+
+struct LearnerRow {
+  int64_t updates = 0;
+  int64_t env_steps = 0;
+  int64_t replay_size = 0;
+  // Means over the updates since the previous row.
+  double loss = 0, mean_q = 0, mean_abs_td = 0, gradient_norm = 0;
+  std::vector<double> team_weights;  // c_j of the graph in force, one per agent
+  double updates_per_second = 0;     // wall clock, since the previous row
+  double policy_lag = 0;             // mean over accepted batches since the previous row, in versions
+  uint64_t weights_version = 0;
+  std::map<std::string, int64_t> rejected_by_reason;  // cumulative
+};
+
+class LearnerMetrics {
+ public:
+  // Creates `run_dir` (and trajectories/) if needed and opens the three files for appending.
+  // `num_agents` fixes learner.csv's c_j columns; `reject_reasons` its rejected_<reason> columns.
+  static StatusOr<LearnerMetrics> Open(const std::filesystem::path& run_dir, int num_agents,
+                                       const std::vector<std::string>& reject_reasons);
+
+  // train.csv rows are flushed at most once per `flush_interval` (and by Flush()); others at once.
+  Status AppendTrain(const TrainEpisodeRow& row);
+  Status AppendEval(const EvalRoundResult& result);
+  Status AppendLearner(const LearnerRow& row);
+  Status Flush();
+  // Drops rows after the given keys (see above).
+  Status DropRowsAfter(int64_t global_episodes, int64_t eval_rounds, int64_t updates);
+
+  void set_flush_interval(std::chrono::milliseconds interval) { flush_interval_ = interval; }
+
+ private:
+  LearnerMetrics(std::filesystem::path run_dir, CsvWriter train, CsvWriter eval, CsvWriter learner,
+                 std::vector<std::string> reject_reasons)
+      : run_dir_(std::move(run_dir)),
+        train_(std::move(train)),
+        eval_(std::move(eval)),
+        learner_(std::move(learner)),
+        reject_reasons_(std::move(reject_reasons)) {}
+
+  std::filesystem::path run_dir_;
+  CsvWriter train_;
+  CsvWriter eval_;
+  CsvWriter learner_;
+  std::vector<std::string> reject_reasons_;
+  std::chrono::milliseconds flush_interval_{1000};
+  std::chrono::steady_clock::time_point last_train_flush_ = std::chrono::steady_clock::now();
+};
+
+}  // namespace rqf

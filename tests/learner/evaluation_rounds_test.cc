@@ -1,0 +1,148 @@
+#include "learner/evaluation_rounds.h"
+
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "learner/round_statistics.h"
+
+namespace rqf {
+namespace {
+
+EvalEpisode Episode(const EvalRoundRequest& request, double ret, bool flipped,
+                    const std::vector<float>* xy = nullptr) {
+  EvalEpisode episode;
+  episode.round_id = request.round_id;
+  episode.policy_version = request.pinned_version;
+  episode.episode_return = ret;
+  episode.length = 100;
+  episode.flipped = flipped;
+  episode.trajectory_xy = xy;
+  return episode;
+}
+
+TEST(RoundStatisticsTest, StudentTCriticalValuesMatchTheTables) {
+  EXPECT_NEAR(StudentT95(1), 12.7062, 1e-4);
+  EXPECT_NEAR(StudentT95(2), 4.3027, 1e-4);
+  EXPECT_NEAR(StudentT95(4), 2.7764, 1e-4);
+  EXPECT_NEAR(StudentT95(10), 2.2281, 1e-4);
+  EXPECT_NEAR(StudentT95(30), 2.0423, 1e-4);
+  EXPECT_NEAR(StudentT95(99), 1.9842, 1e-4);
+  EXPECT_NEAR(StudentT95(999), 1.9623, 1e-4);
+  EXPECT_NEAR(StudentT95(100000), 1.95996, 1e-5);
+}
+
+TEST(RoundStatisticsTest, SummarisesMeanAndConfidenceInterval) {
+  const ReturnSummary summary = SummarizeReturns({1.0, 2.0, 3.0, 4.0, 5.0});
+  EXPECT_DOUBLE_EQ(summary.mean, 3.0);
+  EXPECT_NEAR(summary.stddev, std::sqrt(2.5), 1e-12);
+  EXPECT_NEAR(summary.ci95, StudentT95(4) * std::sqrt(2.5) / std::sqrt(5.0), 1e-12);
+  EXPECT_TRUE(std::isnan(SummarizeReturns({7.0}).ci95));
+}
+
+TEST(EvaluationRoundsTest, RequestsARoundEveryEEpisodesWithThePinnedVersion) {
+  EvaluationRounds rounds(/*every_episodes=*/100, /*episodes_per_round=*/3, /*trajectories_to_keep=*/1,
+                          /*final_test_episodes=*/0);
+  rounds.OnTrainingEpisodes(99);
+  rounds.Activate(5);
+  EXPECT_FALSE(rounds.active());
+  rounds.OnTrainingEpisodes(100);
+  rounds.Activate(7);
+  ASSERT_TRUE(rounds.active());
+  EXPECT_EQ(rounds.active()->round_id, 1u);
+  EXPECT_EQ(rounds.active()->pinned_version, 7u);
+  EXPECT_EQ(rounds.active()->episodes, 3);
+  EXPECT_EQ(rounds.active()->global_episode, 100);
+  // Newer weights do not change the pinned version of the active round.
+  rounds.Activate(9);
+  EXPECT_EQ(rounds.active()->pinned_version, 7u);
+}
+
+TEST(EvaluationRoundsTest, AggregatesTheRoundsEpisodes) {
+  EvaluationRounds rounds(10, 4, 2, 0);
+  rounds.OnTrainingEpisodes(10);
+  rounds.Activate(3);
+  const EvalRoundRequest request = *rounds.active();
+  const std::vector<float> path_a{0, 0, 1, 1}, path_b{0, 0, 2, 2}, path_c{5, 5};
+  EXPECT_FALSE(rounds.AddEpisode(Episode(request, 10.0, false, &path_a)));
+  EXPECT_FALSE(rounds.AddEpisode(Episode(request, 20.0, true, &path_b)));
+  EXPECT_FALSE(rounds.AddEpisode(Episode(request, 30.0, false, &path_c)));
+  auto result = rounds.AddEpisode(Episode(request, 40.0, false));
+  ASSERT_TRUE(result);
+  EXPECT_EQ(result->episodes, 4);
+  EXPECT_DOUBLE_EQ(result->mean_return, 25.0);
+  const ReturnSummary expected = SummarizeReturns({10, 20, 30, 40});
+  EXPECT_DOUBLE_EQ(result->ci95, expected.ci95);
+  EXPECT_DOUBLE_EQ(result->stable_fraction, 0.75);
+  ASSERT_EQ(result->trajectories.size(), 2u);  // only trajectories_to_keep
+  EXPECT_EQ(result->trajectories[1], path_b);
+  EXPECT_EQ(rounds.rounds_done(), 1);
+  EXPECT_TRUE(rounds.idle());
+}
+
+TEST(EvaluationRoundsTest, DropsEpisodesOfAnotherRoundOrVersionAsStale) {
+  EvaluationRounds rounds(10, 2, 0, 0);
+  rounds.OnTrainingEpisodes(10);
+  rounds.Activate(3);
+  EvalRoundRequest request = *rounds.active();
+  EvalRoundRequest wrong_version = request;
+  wrong_version.pinned_version = 2;
+  EvalRoundRequest wrong_round = request;
+  wrong_round.round_id = 99;
+  bool counted = true;
+  EXPECT_FALSE(rounds.AddEpisode(Episode(wrong_version, 1.0, false), &counted));
+  EXPECT_FALSE(counted);
+  EXPECT_FALSE(rounds.AddEpisode(Episode(wrong_round, 1.0, false)));
+  EXPECT_EQ(rounds.stale_episodes(), 2);
+  EXPECT_FALSE(rounds.AddEpisode(Episode(request, 1.0, false), &counted));
+  EXPECT_TRUE(counted);
+  EXPECT_TRUE(rounds.AddEpisode(Episode(request, 3.0, false)));
+}
+
+TEST(EvaluationRoundsTest, CoalescesPeriodicRoundsThatFallDueWhileOneRuns) {
+  EvaluationRounds rounds(10, 2, 0, 0);
+  rounds.OnTrainingEpisodes(10);
+  rounds.Activate(1);
+  rounds.OnTrainingEpisodes(45);  // 20, 30, 40 fall due: one queued round, re-dated to 40
+  EXPECT_EQ(rounds.coalesced_rounds(), 2);
+  const EvalRoundRequest first = *rounds.active();
+  rounds.AddEpisode(Episode(first, 1, false));
+  ASSERT_TRUE(rounds.AddEpisode(Episode(first, 1, false)));
+  rounds.Activate(4);
+  ASSERT_TRUE(rounds.active());
+  EXPECT_EQ(rounds.active()->round_id, 2u);
+  EXPECT_EQ(rounds.active()->global_episode, 40);
+}
+
+TEST(EvaluationRoundsTest, FinalTestsGoFirstAndAreCountedApart) {
+  EvaluationRounds rounds(10, 2, 0, /*final_test_episodes=*/3);
+  rounds.OnTrainingEpisodes(10);
+  EXPECT_TRUE(rounds.QueueFinalTest(10, /*phase=*/0));
+  EXPECT_TRUE(rounds.final_test_pending());
+  rounds.Activate(2);
+  ASSERT_TRUE(rounds.active());
+  EXPECT_TRUE(rounds.active()->final_test);
+  EXPECT_EQ(rounds.active()->episodes, 3);
+  const EvalRoundRequest test = *rounds.active();
+  for (int i = 0; i < 2; ++i) rounds.AddEpisode(Episode(test, 5, false));
+  ASSERT_TRUE(rounds.AddEpisode(Episode(test, 5, false)));
+  EXPECT_EQ(rounds.final_tests_done(), 1);
+  EXPECT_FALSE(rounds.final_test_pending());
+  rounds.Activate(2);
+  ASSERT_TRUE(rounds.active());
+  EXPECT_FALSE(rounds.active()->final_test);
+  EvaluationRounds none(10, 2, 0, 0);
+  EXPECT_FALSE(none.QueueFinalTest(10, 0));
+}
+
+TEST(EvaluationRoundsTest, WaitsForTheFirstWeightsBeforeRequesting) {
+  EvaluationRounds rounds(1, 1, 0, 0);
+  rounds.OnTrainingEpisodes(1);
+  rounds.Activate(0);
+  EXPECT_FALSE(rounds.active());
+  rounds.Activate(1);
+  EXPECT_TRUE(rounds.active());
+}
+
+}  // namespace
+}  // namespace rqf

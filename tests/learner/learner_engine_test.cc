@@ -1,0 +1,566 @@
+#include "learner/learner_engine.h"
+
+#include <unistd.h>
+
+#include <atomic>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <thread>
+#include <variant>
+
+#include <gtest/gtest.h>
+
+#include "learner/round_statistics.h"
+#include "tests/learner/learner_test_util.h"
+
+namespace rqf {
+namespace {
+
+using testing::kRunId;
+using testing::MakeBatch;
+using testing::MakeEvalReport;
+using testing::MakeTrainReport;
+using testing::SmallConfig;
+
+std::filesystem::path TempRunDir(const std::string& name) {
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("rqf_engine_" + name + "_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  return dir;
+}
+
+std::unique_ptr<LearnerEngine> MakeEngine(const config::RunConfig& config,
+                                          const std::filesystem::path& run_dir = {},
+                                          bool snapshot_replay = false) {
+  LearnerEngineOptions options;
+  options.run_id = kRunId;
+  options.run_dir = run_dir;
+  options.stats_every_updates = 10;
+  options.snapshot_replay = snapshot_replay;
+  auto engine = LearnerEngine::Create(config, options);
+  EXPECT_TRUE(engine.ok()) << engine.status().ToString();
+  return std::move(engine).value();
+}
+
+// The input of a run: batches of 25 env steps from two actors, and after every 100 steps of an actor
+// one training episode of that actor. Fully determined by the seed.
+using Input = std::variant<TransitionBatch, EpisodeReport>;
+std::vector<Input> MakeStream(uint64_t config_hash, int num_batches, uint64_t seed) {
+  Rng rng(seed);
+  std::vector<Input> stream;
+  uint64_t sequence[2] = {0, 0};
+  for (int b = 0; b < num_batches; ++b) {
+    const uint32_t actor = b % 2;
+    stream.emplace_back(MakeBatch(config_hash, actor, sequence[actor]++, 25, rng));
+    if (sequence[actor] % 4 == 0) stream.emplace_back(MakeTrainReport(actor, float(rng.Uniform(0, 10))));
+  }
+  return stream;
+}
+
+void Feed(LearnerEngine& engine, const std::vector<Input>& stream, size_t begin, size_t end) {
+  for (size_t i = begin; i < end; ++i) {
+    if (const auto* batch = std::get_if<TransitionBatch>(&stream[i])) {
+      ASSERT_EQ(engine.Ingest(*batch), std::nullopt) << "input " << i;
+    } else {
+      ASSERT_TRUE(engine.OnEpisode(std::get<EpisodeReport>(stream[i]))) << "input " << i;
+    }
+  }
+}
+
+void ExpectSameTeam(const LearnerEngine& a, const LearnerEngine& b) {
+  ASSERT_EQ(a.team().size(), b.team().size());
+  for (size_t j = 0; j < a.team().size(); ++j) {
+    const auto& x = a.team()[j];
+    const auto& y = b.team()[j];
+    // Bit-identical, not approximately equal.
+    EXPECT_TRUE(x.prediction.network().parameters() == y.prediction.network().parameters()) << "agent " << j;
+    EXPECT_TRUE(x.target.network().parameters() == y.target.network().parameters()) << "agent " << j;
+    EXPECT_TRUE(x.optimizer.first_moment() == y.optimizer.first_moment()) << "agent " << j;
+    EXPECT_TRUE(x.optimizer.second_moment() == y.optimizer.second_moment()) << "agent " << j;
+    EXPECT_EQ(x.optimizer.step(), y.optimizer.step());
+  }
+}
+
+int64_t TotalCredit(const Control& control) {
+  int64_t total = 0;
+  for (const InsertCredit& credit : control.insert_credit()) total += int64_t(credit.env_steps_allowed());
+  return total;
+}
+
+std::vector<std::string> ReadLines(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  std::vector<std::string> lines;
+  for (std::string line; std::getline(in, line);) lines.push_back(line);
+  return lines;
+}
+
+TEST(LearnerEngineTest, HoldsTenEnvStepsPerUpdateAfterTheWarmUp) {
+  const config::RunConfig config = SmallConfig();
+  auto engine = MakeEngine(config);
+  Rng rng(1);
+  // Warm-up of 100 env steps: no update.
+  ASSERT_EQ(engine->Ingest(MakeBatch(engine->config_hash(), 0, 0, 99, rng)), std::nullopt);
+  EXPECT_EQ(engine->ControlState().phase(), kPhaseWarmup);
+  ASSERT_EQ(engine->Ingest(MakeBatch(engine->config_hash(), 0, 1, 1, rng)), std::nullopt);
+  EXPECT_EQ(engine->Stats().updates, 0);
+  for (int b = 2; b <= 41; ++b) {
+    ASSERT_EQ(engine->Ingest(MakeBatch(engine->config_hash(), 0, b, 25, rng)), std::nullopt);
+    EXPECT_EQ(engine->Stats().updates, (25 * (b - 1)) / 10)
+        << "after " << 25 * (b - 1) << " env steps past the warm-up";
+  }
+  const LearnerStats stats = engine->Stats();
+  EXPECT_EQ(stats.env_steps, 1100);
+  EXPECT_EQ(stats.updates, 100);
+  EXPECT_EQ(stats.replay_size, 1100);
+  EXPECT_EQ(engine->ControlState().phase(), kPhaseTraining);
+}
+
+TEST(LearnerEngineTest, ThrottlesActorsThroughTheInsertCreditWhenUpdatesLag) {
+  // Not lockstep: updates run only when the learner thread calls RunPendingUpdates.
+  const config::RunConfig config = SmallConfig("learner { lockstep: false }");
+  auto engine = MakeEngine(config);
+  Rng rng(2);
+  // Credit before anything: warm-up (100) + tolerance (100 env steps = 10 updates of slack), split over
+  // the two train actors of the config.
+  Control control = engine->ControlState();
+  ASSERT_EQ(control.insert_credit().size(), 2u);
+  EXPECT_TRUE(control.rate_limited());
+  EXPECT_EQ(TotalCredit(control), 200);
+  ASSERT_EQ(engine->Ingest(MakeBatch(engine->config_hash(), 0, 0, 100, rng)), std::nullopt);
+  ASSERT_EQ(engine->Ingest(MakeBatch(engine->config_hash(), 1, 0, 100, rng)), std::nullopt);
+  control = engine->ControlState();
+  // Both actors have used up their share: each may send what it sent, no more.
+  EXPECT_EQ(control.insert_credit()[0].env_steps_allowed(), 100u);
+  EXPECT_EQ(control.insert_credit()[1].env_steps_allowed(), 100u);
+  EXPECT_EQ(engine->Stats().insert_credit, 0);
+  // The learner catches up: 10 updates allowed by 100 env steps past the warm-up; each buys 10 env steps.
+  EXPECT_EQ(engine->RunPendingUpdates(1000), 10);
+  EXPECT_EQ(engine->Stats().insert_credit, 100);
+  EXPECT_EQ(TotalCredit(engine->ControlState()), 200 + 100);
+  EXPECT_EQ(engine->RunPendingUpdates(1000), 0);
+}
+
+TEST(LearnerEngineTest, NothingRejectedReachesReplay) {
+  auto engine = MakeEngine(SmallConfig());
+  Rng rng(3);
+  TransitionBatch foreign = MakeBatch(engine->config_hash(), 0, 0, 10, rng, "other-run");
+  TransitionBatch hash = MakeBatch(engine->config_hash() ^ 1, 0, 0, 10, rng);
+  TransitionBatch nan = MakeBatch(engine->config_hash(), 0, 0, 10, rng);
+  nan.next_obs()[5] = std::nanf("");
+  TransitionBatch shape = MakeBatch(engine->config_hash(), 0, 0, 10, rng);
+  shape.actions().resize(7);
+  EXPECT_EQ(engine->Ingest(foreign), RejectReason::kForeignRun);
+  EXPECT_EQ(engine->Ingest(hash), RejectReason::kConfigHash);
+  EXPECT_EQ(engine->Ingest(nan), RejectReason::kNonFinite);
+  EXPECT_EQ(engine->Ingest(shape), RejectReason::kShape);
+  const LearnerStats stats = engine->Stats();
+  EXPECT_EQ(stats.replay_size, 0);
+  EXPECT_EQ(stats.env_steps, 0);
+  EXPECT_EQ(stats.rejected_total, 4);
+  EXPECT_EQ(stats.rejected_by_reason.at("foreign_run"), 1);
+  EXPECT_EQ(stats.rejected_by_reason.at("non_finite"), 1);
+  EXPECT_FALSE(engine->OnEpisode(MakeTrainReport(0, 1.0f, "other-run")));
+  EXPECT_EQ(engine->Stats().global_episodes, 0);
+  EXPECT_EQ(engine->Stats().episodes_rejected.at("foreign_run"), 1);
+}
+
+TEST(LearnerEngineTest, EpsilonInTheControlStateDecaysLinearlyByGlobalEpisode) {
+  auto engine = MakeEngine(SmallConfig());  // 1.0 -> 0.1 over 10 episodes
+  for (int e = 0; e <= 12; ++e) {
+    EXPECT_NEAR(engine->ControlState().epsilon(), e >= 10 ? 0.1 : 1.0 - 0.09 * e, 1e-6) << "episode " << e;
+    ASSERT_TRUE(engine->OnEpisode(MakeTrainReport(0, 1.0f)));
+  }
+}
+
+TEST(LearnerEngineTest, TheScheduleSwitchesMalfunctionAndGraphAtTheConfiguredEpisode) {
+  auto engine = MakeEngine(SmallConfig(R"pb(
+    schedule {
+      event {
+        at_episode: 6
+        malfunction { agent: 1 mode: LOCKED_JOINT }
+        graph { preset: PAPER_AFTER agent: 1 }
+      }
+    }
+  )pb"));
+  auto weight_into = [](const Control& control, uint32_t j) {
+    double c = 0;
+    for (const GraphEdge& edge : control.graph_edges()) c += edge.j() == j ? edge.w() : 0.0;
+    return c;
+  };
+  for (int e = 0; e < 6; ++e) {
+    const Control control = engine->ControlState();
+    EXPECT_TRUE(control.malfunctions().empty()) << "episode " << e;
+    EXPECT_NEAR(weight_into(control, 1), 4.0, 1e-6);
+    ASSERT_TRUE(engine->OnEpisode(MakeTrainReport(0, 1.0f)));
+  }
+  const Control control = engine->ControlState();
+  ASSERT_EQ(control.malfunctions().size(), 1u);
+  EXPECT_EQ(control.malfunctions()[0].agent(), 1u);
+  EXPECT_EQ(control.malfunctions()[0].mode(), kMalfunctionLockedJoint);
+  EXPECT_NEAR(weight_into(control, 1), 0.4, 1e-6);  // paper_after(1): edges into agent 1 at 0.1
+  EXPECT_NEAR(weight_into(control, 0), 4.0, 1e-6);
+  EXPECT_EQ(engine->Stats().phase, 1);
+}
+
+TEST(LearnerEngineTest, SumUsesTheIdentityGraphWhateverTheScheduleSays) {
+  auto engine = MakeEngine(SmallConfig("learner { algorithm: SUM }"));
+  const Control control = engine->ControlState();
+  ASSERT_EQ(control.graph_edges().size(), 4u);
+  for (const GraphEdge& edge : control.graph_edges()) {
+    EXPECT_EQ(edge.i(), edge.j());
+    EXPECT_FLOAT_EQ(edge.w(), 1.0f);
+  }
+}
+
+TEST(LearnerEngineTest, RequestsEvalRoundsOnScheduleWithAPinnedVersionAndAggregatesThem) {
+  const auto run_dir = TempRunDir("eval");
+  auto engine = MakeEngine(SmallConfig(), run_dir);
+  ASSERT_TRUE(engine->MaybeWeights());  // version 1: the initial weights
+  for (int e = 0; e < 3; ++e) ASSERT_TRUE(engine->OnEpisode(MakeTrainReport(0, 1.0f)));
+  EXPECT_EQ(engine->ControlState().eval_request().round_id(), 0u);
+  ASSERT_TRUE(engine->OnEpisode(MakeTrainReport(0, 1.0f)));  // the 4th: a round is due
+  EvalRequest request = engine->ControlState().eval_request();
+  EXPECT_EQ(request.round_id(), 1u);
+  EXPECT_EQ(request.pinned_version(), 1u);
+  EXPECT_EQ(request.episodes(), 3u);
+  // Episodes of the wrong version are stale and do not count.
+  EXPECT_FALSE(engine->OnEpisode(MakeEvalReport(1, 2, 99.0f, false)));
+  EXPECT_TRUE(engine->OnEpisode(MakeEvalReport(1, 1, 10.0f, false, /*trajectory_steps=*/5)));
+  EXPECT_TRUE(engine->OnEpisode(MakeEvalReport(1, 1, 20.0f, true, 5)));
+  EXPECT_TRUE(engine->OnEpisode(MakeEvalReport(1, 1, 30.0f, false, 5)));
+  EXPECT_EQ(engine->ControlState().eval_request().round_id(), 0u);
+  const LearnerStats stats = engine->Stats();
+  ASSERT_TRUE(stats.last_eval);
+  EXPECT_DOUBLE_EQ(stats.last_eval->mean_return, 20.0);
+  EXPECT_NEAR(stats.last_eval->ci95, StudentT95(2) * 10.0 / std::sqrt(3.0), 1e-9);
+  EXPECT_NEAR(stats.last_eval->stable_fraction, 2.0 / 3.0, 1e-12);
+  EXPECT_EQ(stats.eval_rounds_done, 1);
+  EXPECT_EQ(stats.stale_eval_episodes, 1);
+  ASSERT_TRUE(engine->FlushMetrics().ok());
+  const auto eval = ReadLines(run_dir / "eval.csv");
+  ASSERT_EQ(eval.size(), 2u);
+  EXPECT_EQ(eval[0],
+            "round,global_episode,version,episodes,mean_return,ci95,stddev,stable_fraction,mean_length,"
+            "final_test,phase");
+  EXPECT_EQ(eval[1].substr(0, 14), "1,4,1,3,20,24.");  // ci95 = 4.303 * 10 / sqrt(3) = 24.84
+  const auto trajectories = ReadLines(run_dir / "trajectories" / "round_1.csv");
+  EXPECT_EQ(trajectories.size(), 1u + 2u * 5u);  // header + trajectories_to_keep (2) paths of 5 steps
+  engine.reset();
+  std::filesystem::remove_all(run_dir);
+}
+
+TEST(LearnerEngineTest, PausesTrainingForTheFinalTestBeforeTheMalfunction) {
+  auto engine = MakeEngine(SmallConfig(R"pb(
+    evaluation { every_episodes: 0 final_test_episodes: 2 }
+    schedule {
+      event {
+        at_episode: 5
+        malfunction { agent: 0 mode: ZERO_ACTION }
+      }
+    }
+  )pb"));
+  ASSERT_TRUE(engine->MaybeWeights());
+  for (int e = 0; e < 5; ++e) ASSERT_TRUE(engine->OnEpisode(MakeTrainReport(0, 1.0f)));
+  Control control = engine->ControlState();
+  EXPECT_TRUE(control.malfunctions().empty());  // not yet: the healthy phase is tested first
+  EXPECT_EQ(TotalCredit(control), 0);
+  EXPECT_TRUE(engine->Stats().training_paused);
+  ASSERT_EQ(control.eval_request().episodes(), 2u);
+  const uint64_t round = control.eval_request().round_id();
+  ASSERT_TRUE(engine->OnEpisode(MakeEvalReport(round, 1, 5.0f, false)));
+  ASSERT_TRUE(engine->OnEpisode(MakeEvalReport(round, 1, 7.0f, false)));
+  control = engine->ControlState();
+  ASSERT_EQ(control.malfunctions().size(), 1u);
+  EXPECT_GT(TotalCredit(control), 0);
+  EXPECT_EQ(engine->Stats().final_tests_done, 1);
+  EXPECT_TRUE(engine->Stats().last_eval->request.final_test);
+  EXPECT_EQ(engine->Stats().last_eval->request.phase, 0);
+}
+
+TEST(LearnerEngineTest, StopsAtTheTotalEpisodesAfterTheFinalTest) {
+  auto engine = MakeEngine(SmallConfig("evaluation { every_episodes: 0 final_test_episodes: 1 }"));
+  ASSERT_TRUE(engine->MaybeWeights());
+  for (int e = 0; e < 20; ++e) ASSERT_TRUE(engine->OnEpisode(MakeTrainReport(e % 2, 1.0f)));
+  Control control = engine->ControlState();
+  EXPECT_FALSE(control.stop());
+  EXPECT_EQ(TotalCredit(control), 0);
+  ASSERT_TRUE(engine->OnEpisode(MakeEvalReport(control.eval_request().round_id(), 1, 3.0f, false)));
+  control = engine->ControlState();
+  EXPECT_TRUE(control.stop());
+  EXPECT_EQ(control.phase(), kPhaseDone);
+  EXPECT_TRUE(engine->done());
+}
+
+TEST(LearnerEngineTest, PublishesWeightsEveryKUpdatesWithIncreasingVersions) {
+  auto engine = MakeEngine(SmallConfig());  // publish every 5 updates
+  Rng rng(4);
+  auto first = engine->MaybeWeights();
+  ASSERT_TRUE(first);
+  EXPECT_EQ(first->version(), 1u);
+  EXPECT_EQ(first->run_id(), kRunId);
+  ASSERT_EQ(first->agents().size(), 4u);
+  EXPECT_EQ(first->agents()[0].layer_sizes(), (std::vector<uint32_t>{42, 32, 6}));
+  EXPECT_EQ(int64_t(first->agents()[0].values().size()),
+            engine->team()[0].prediction.network().num_parameters());
+  EXPECT_FALSE(engine->MaybeWeights());
+  ASSERT_EQ(engine->Ingest(MakeBatch(engine->config_hash(), 0, 0, 140, rng)), std::nullopt);  // 4 updates
+  EXPECT_FALSE(engine->MaybeWeights());
+  ASSERT_EQ(engine->Ingest(MakeBatch(engine->config_hash(), 0, 1, 10, rng)), std::nullopt);  // the 5th
+  auto second = engine->MaybeWeights();
+  ASSERT_TRUE(second);
+  EXPECT_EQ(second->version(), 2u);
+  EXPECT_EQ(second->update_count(), 5u);
+  EXPECT_NE(second->agents()[0].values(), first->agents()[0].values());
+}
+
+TEST(LearnerEngineTest, WritesTrainAndLearnerCsvsWithHeadersAndOneRowPerEpisodeOrPeriod) {
+  const auto run_dir = TempRunDir("csv");
+  {
+    auto engine = MakeEngine(SmallConfig(), run_dir);
+    const auto stream = MakeStream(engine->config_hash(), 40, 5);  // 1000 env steps, 10 episodes
+    Feed(*engine, stream, 0, stream.size());
+    EXPECT_EQ(engine->Stats().updates, 90);
+  }
+  const auto train = ReadLines(run_dir / "train.csv");
+  ASSERT_EQ(train.size(), 11u);
+  EXPECT_EQ(train[0],
+            "global_episode,actor,return,length,flipped,r_stable,r_forward,r_control,r_flip_penalty,"
+            "epsilon,policy_version,malfunction,phase");
+  EXPECT_EQ(train[1].substr(0, 4), "1,0,");
+  EXPECT_EQ(train[10].substr(0, 5), "10,1,");
+  const auto learner = ReadLines(run_dir / "learner.csv");
+  ASSERT_EQ(learner.size(), 1u + 9u);  // a row every 10 updates
+  EXPECT_EQ(
+      learner[0].rfind("updates,env_steps,replay_size,loss,mean_q,mean_abs_td,grad_norm,c_0,c_1,c_2,c_3,", 0),
+      0u);
+  EXPECT_NE(learner[0].find("rejected_foreign_run"), std::string::npos);
+  EXPECT_EQ(learner[1].substr(0, 11), "10,200,200,");
+  std::filesystem::remove_all(run_dir);
+}
+
+TEST(LearnerEngineTest, LockstepRunsAreBitIdenticalForTheSameInputsAndSeed) {
+  const config::RunConfig config = SmallConfig();
+  auto a = MakeEngine(config);
+  auto b = MakeEngine(config);
+  const auto stream = MakeStream(a->config_hash(), 60, 6);
+  Feed(*a, stream, 0, stream.size());
+  Feed(*b, stream, 0, stream.size());
+  EXPECT_EQ(a->Stats().updates, 140);
+  ExpectSameTeam(*a, *b);
+  // Another seed gives other weights: the comparison is not vacuous.
+  auto c = MakeEngine(SmallConfig("run { seed: 4 }"));
+  const auto stream_c = MakeStream(c->config_hash(), 60, 6);
+  Feed(*c, stream_c, 0, stream_c.size());
+  EXPECT_FALSE(a->team()[0].prediction.network().parameters() ==
+               c->team()[0].prediction.network().parameters());
+}
+
+TEST(LearnerEngineTest, CheckpointThenRestoreThenContinueEqualsRunningStraightThrough) {
+  const auto run_dir = TempRunDir("ckpt");
+  const config::RunConfig config = SmallConfig(R"pb(
+    schedule {
+      event {
+        at_episode: 6
+        malfunction { agent: 3 mode: ZERO_ACTION }
+        graph { preset: PAPER_AFTER agent: 3 }
+      }
+    }
+  )pb");
+  auto straight = MakeEngine(config);
+  const auto stream = MakeStream(straight->config_hash(), 80, 7);
+  const size_t half = stream.size() / 2;
+  Feed(*straight, stream, 0, stream.size());
+
+  std::filesystem::path checkpoint;
+  {
+    auto first = MakeEngine(config, run_dir, /*snapshot_replay=*/true);
+    ASSERT_TRUE(first->MaybeWeights());
+    Feed(*first, stream, 0, half);
+    auto written = first->WriteCheckpoint();
+    ASSERT_TRUE(written.ok()) << written.status().ToString();
+    checkpoint = *written;
+    // The process "dies" here, after more inputs that the checkpoint does not hold.
+    Feed(*first, stream, half, half + 10);
+  }
+  auto resumed = MakeEngine(config, run_dir, /*snapshot_replay=*/true);
+  const Status restored = resumed->Restore(checkpoint);
+  ASSERT_TRUE(restored.ok()) << restored.ToString();
+  const LearnerStats at_checkpoint = resumed->Stats();
+  EXPECT_GT(at_checkpoint.updates, 0);
+  EXPECT_GT(at_checkpoint.global_episodes, 6);
+  EXPECT_EQ(at_checkpoint.phase, 1);
+  EXPECT_EQ(resumed->ControlState().malfunctions().size(), 1u);
+  // A resumed learner publishes at once, with the version after the checkpoint's.
+  auto weights = resumed->MaybeWeights();
+  ASSERT_TRUE(weights);
+  EXPECT_GT(weights->version(), 1u);
+  Feed(*resumed, stream, half, stream.size());
+
+  ExpectSameTeam(*straight, *resumed);
+  const LearnerStats a = straight->Stats(), b = resumed->Stats();
+  EXPECT_EQ(a.updates, b.updates);
+  EXPECT_EQ(a.env_steps, b.env_steps);
+  EXPECT_EQ(a.global_episodes, b.global_episodes);
+  EXPECT_EQ(a.replay_size, b.replay_size);
+  // train.csv has each episode once: the rows the dead process wrote after the checkpoint were dropped.
+  resumed.reset();
+  const auto train = ReadLines(run_dir / "train.csv");
+  EXPECT_EQ(int64_t(train.size()), 1 + a.global_episodes);
+  for (size_t i = 1; i < train.size(); ++i)
+    EXPECT_EQ(train[i].substr(0, train[i].find(',')), std::to_string(i));
+  std::filesystem::remove_all(run_dir);
+}
+
+TEST(LearnerEngineTest, ResumingWithoutAReplaySnapshotContinuesTheCountersAndWarmsUpAgain) {
+  const auto run_dir = TempRunDir("noreplay");
+  const config::RunConfig config = SmallConfig();
+  std::filesystem::path checkpoint;
+  int64_t updates = 0;
+  {
+    auto first = MakeEngine(config, run_dir);
+    const auto stream = MakeStream(first->config_hash(), 20, 8);
+    Feed(*first, stream, 0, stream.size());
+    updates = first->Stats().updates;
+    auto written = first->WriteCheckpoint();
+    ASSERT_TRUE(written.ok()) << written.status().ToString();
+    checkpoint = *written;
+  }
+  auto resumed = MakeEngine(config, run_dir);
+  ASSERT_TRUE(resumed->RestoreLatest().ok());
+  EXPECT_EQ(resumed->Stats().updates, updates);
+  EXPECT_EQ(resumed->Stats().env_steps, 500);
+  EXPECT_EQ(resumed->Stats().replay_size, 0);
+  Rng rng(9);
+  // Actor 0 continues its sequence (the ledger was checkpointed): 100 env steps of warm-up again.
+  ASSERT_EQ(resumed->Ingest(MakeBatch(resumed->config_hash(), 0, 10, 100, rng)), std::nullopt);
+  EXPECT_EQ(resumed->Stats().updates, updates);
+  ASSERT_EQ(resumed->Ingest(MakeBatch(resumed->config_hash(), 0, 11, 20, rng)), std::nullopt);
+  EXPECT_EQ(resumed->Stats().updates, updates + 2);
+  EXPECT_EQ(resumed->Ingest(MakeBatch(resumed->config_hash(), 0, 3, 20, rng)),
+            RejectReason::kDuplicateSequence);
+  std::filesystem::remove_all(run_dir);
+}
+
+TEST(LearnerEngineTest, RefusesACheckpointOfAnotherConfig) {
+  const auto run_dir = TempRunDir("other");
+  std::filesystem::path checkpoint;
+  {
+    auto first = MakeEngine(SmallConfig(), run_dir);
+    auto written = first->WriteCheckpoint();
+    ASSERT_TRUE(written.ok());
+    checkpoint = *written;
+  }
+  auto other = MakeEngine(SmallConfig("learner { tau: 0.5 }"));
+  const Status status = other->Restore(checkpoint);
+  EXPECT_EQ(status.code(), StatusCode::kFailedPrecondition);
+  EXPECT_NE(status.message().find("config hash"), std::string::npos) << status.message();
+  std::filesystem::remove_all(run_dir);
+}
+
+TEST(LearnerEngineTest, ActorThreadsAndALearnerThreadKeepTheRatioAndLoseNothing) {
+  // The in-process wiring: actor threads ingest while obeying their credit, one learner thread updates.
+  auto engine = MakeEngine(SmallConfig("learner { lockstep: false } actors { num_train_actors: 3 }"));
+  constexpr int kActors = 3, kBatches = 40, kSteps = 25;
+  std::atomic<int> finished{0};
+  std::atomic<int64_t> max_lead{0};
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  std::vector<std::thread> actors;
+  for (int a = 0; a < kActors; ++a) {
+    actors.emplace_back([&, a] {
+      Rng rng(100 + a);
+      int64_t sent = 0;
+      for (int b = 0; b < kBatches && std::chrono::steady_clock::now() < deadline;) {
+        const Control control = engine->ControlState();
+        uint64_t allowed = 0;
+        for (const InsertCredit& credit : control.insert_credit()) {
+          if (credit.actor_id() == uint32_t(a)) allowed = credit.env_steps_allowed();
+        }
+        if (uint64_t(sent) >= allowed) {
+          std::this_thread::sleep_for(std::chrono::microseconds(200));
+          continue;
+        }
+        const auto rejected =
+            engine->Ingest(MakeBatch(engine->config_hash(), uint32_t(a), uint64_t(b), kSteps, rng));
+        EXPECT_EQ(rejected, std::nullopt);
+        if (rejected) break;
+        sent += kSteps;
+        ++b;
+      }
+      ++finished;
+    });
+  }
+  while (finished.load() < kActors && std::chrono::steady_clock::now() < deadline) {
+    engine->WaitForPendingUpdate(std::chrono::milliseconds(5));
+    const LearnerStats stats = engine->Stats();  // before catching up: the largest lead
+    max_lead = std::max<int64_t>(max_lead.load(), stats.env_steps - 100 - 10 * stats.updates);
+    engine->RunPendingUpdates(1000);
+  }
+  for (std::thread& t : actors) t.join();
+  engine->RunPendingUpdates(1000);
+  const LearnerStats stats = engine->Stats();
+  EXPECT_EQ(stats.env_steps, kActors * kBatches * kSteps);
+  EXPECT_EQ(stats.replay_size, kActors * kBatches * kSteps);
+  EXPECT_EQ(stats.updates, (kActors * kBatches * kSteps - 100) / 10);
+  EXPECT_EQ(stats.rejected_total, 0);
+  // The actors never ran further ahead of the updates than the tolerance (100 env steps) plus one batch
+  // each (an actor may start a batch with one step of credit) plus the rounding up of the shares.
+  EXPECT_LE(max_lead.load(), 100 + kActors * kSteps + kActors);
+  EXPECT_GT(max_lead.load(), 0);
+}
+
+TEST(LearnerEngineTest, UpdatesUseTheGraphInForceAndTheConfiguredAlgorithm) {
+  const auto run_dir = TempRunDir("algorithms");
+  const std::string schedule = R"pb(
+    schedule {
+      event {
+        at_episode: 4
+        malfunction { agent: 3 mode: ZERO_ACTION }
+        graph { preset: PAPER_AFTER agent: 3 }
+      }
+    }
+  )pb";
+  std::vector<std::vector<std::string>> c3;  // per algorithm: learner.csv's c_3 column
+  std::vector<Vector<float>> weights;
+  for (const char* algorithm : {"RQF", "IQF", "SUM"}) {
+    std::filesystem::remove_all(run_dir);
+    auto engine = MakeEngine(SmallConfig(schedule + "learner { algorithm: " + algorithm + " }"), run_dir);
+    const auto stream = MakeStream(engine->config_hash(), 60, 10);  // 15 episodes, 140 updates
+    Feed(*engine, stream, 0, stream.size());
+    weights.push_back(engine->team()[0].prediction.network().parameters());
+    engine.reset();
+    const auto lines = ReadLines(run_dir / "learner.csv");
+    ASSERT_GT(lines.size(), 2u);
+    std::vector<std::string> column;
+    for (size_t i = 1; i < lines.size(); ++i) {
+      std::vector<std::string> fields;
+      std::stringstream row(lines[i]);
+      for (std::string field; std::getline(row, field, ',');) fields.push_back(field);
+      column.push_back(
+          fields.at(10));  // updates,env_steps,replay_size,loss,mean_q,mean_abs_td,grad_norm,c_0..c_3
+    }
+    c3.push_back(column);
+  }
+  // RQF: c_3 = 4 under paper_before, 0.4 once the schedule switched to paper_after(3).
+  EXPECT_EQ(c3[0].front(), "4");
+  EXPECT_EQ(c3[0].back(), "0.4");
+  // IQF has no team weights (each agent its own loss); SUM keeps the identity graph.
+  EXPECT_EQ(c3[1].front(), "1");
+  EXPECT_EQ(c3[1].back(), "1");
+  EXPECT_EQ(c3[2].front(), "1");
+  EXPECT_EQ(c3[2].back(), "1");
+  // Same inputs and seed, different update rules: different weights.
+  EXPECT_FALSE(weights[0] == weights[1]);
+  EXPECT_FALSE(weights[0] == weights[2]);
+  EXPECT_FALSE(weights[1] == weights[2]);
+  std::filesystem::remove_all(run_dir);
+}
+
+TEST(LearnerEngineTest, RejectsBadOptions) {
+  LearnerEngineOptions options;  // no run id
+  EXPECT_EQ(LearnerEngine::Create(SmallConfig(), options).status().code(), StatusCode::kInvalidArgument);
+}
+
+}  // namespace
+}  // namespace rqf
