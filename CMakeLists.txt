@@ -13,6 +13,7 @@ option(RQF_NATIVE "Compile for this machine's SIMD (-march=native); off gives a 
 option(RQF_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(RQF_BENCHMARKS "Build the benchmarks in tools/bench" ON)
 option(RQF_TESTS "Build the tests" ON)
+option(RQF_OPENBLAS "Route Eigen's large matrix products to OpenBLAS (EIGEN_USE_BLAS); OFF uses Eigen's own kernels" ON)
 
 # -Wno-(maybe-)uninitialized: GCC 12 reports false positives inside its own AVX-512 intrinsics headers
 # when Eigen uses them.
@@ -32,6 +33,13 @@ find_package(Threads REQUIRED)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(spdlog REQUIRED)
 find_package(CLI11 REQUIRED)
+if(RQF_OPENBLAS)
+  # Debian's OpenBLAS multiplies the paper's 256 x 256 layers at ~90% of this machine's FMA peak, Eigen's
+  # own kernels at ~65% (docs/BENCHMARKS.md). Every translation unit must agree on EIGEN_USE_BLAS.
+  set(BLA_VENDOR OpenBLAS)
+  find_package(BLAS REQUIRED)
+  add_compile_definitions(EIGEN_USE_BLAS RQF_HAVE_OPENBLAS)
+endif()
 
 # Headers are included from the source root ("common/mlp.h") and generated code from the build root
 # ("idl/config.pb.h").

@@ -70,8 +70,9 @@ void ActionMaximizer<Scalar>::MaximizeByRandomSearch(const MatrixRef<Scalar>& co
   const Eigen::Index batch = coefficients.cols();
   best_values->resize(batch);
   if (best_actions) best_actions->resize(basis_.action_dim(), batch);
-  // Blocks of states keep the (M x block) value matrix in cache.
-  constexpr Eigen::Index kBlock = 64;
+  // Blocks of states keep the (M x block) value matrix small: in cache, and below the size at which
+  // malloc maps fresh pages for every call.
+  constexpr Eigen::Index kBlock = 16;
   Matrix<Scalar> values;
   for (Eigen::Index begin = 0; begin < batch; begin += kBlock) {
     const Eigen::Index n = std::min(kBlock, batch - begin);

@@ -2,6 +2,7 @@
 # relational graph and the TD updates. Pure C++ on Eigen: no DDS, no MuJoCo.
 add_library(rqf_core
   basis.cc
+  blas_threads.cc
   mlp.cc
   adam.cc
   q_functional.cc
@@ -11,3 +12,6 @@ add_library(rqf_core
   td_update.cc
 )
 target_link_libraries(rqf_core PUBLIC Eigen3::Eigen spdlog::spdlog Threads::Threads)
+if(RQF_OPENBLAS)
+  target_link_libraries(rqf_core PUBLIC BLAS::BLAS)
+endif()

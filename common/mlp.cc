@@ -1,9 +1,12 @@
 #include "common/mlp.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 
 #include <spdlog/spdlog.h>
+
+#include "common/blas_threads.h"
 
 namespace rqf {
 
@@ -42,6 +45,7 @@ std::string MlpSpec::Validate() const {
 
 template <typename Scalar>
 Mlp<Scalar>::Mlp(const MlpSpec& spec) : spec_(spec) {
+  UseSingleThreadedBlas();
   if (const std::string error = spec.Validate(); !error.empty()) {
     spdlog::critical("invalid MlpSpec: {}", error);
     std::abort();
@@ -64,25 +68,34 @@ void Mlp<Scalar>::Initialize(Rng& rng) {
   }
 }
 
+// Batches run through the network in blocks of columns: each block's matrix products have small packed
+// panels that stay in L2, and Eigen allocates no large scratch buffers per product. Measured here on the
+// paper's 256 x 256 layers with batch 512, one product over the whole batch ran 3x slower than four
+// blocks of 128 (docs/BENCHMARKS.md).
+constexpr Eigen::Index kColumnBlock = 128;
+
 template <typename Scalar>
 void Mlp<Scalar>::Forward(const MatrixRef<Scalar>& input, MlpWorkspace<Scalar>* ws) const {
   const int layers = spec_.num_layers();
   const Eigen::Index batch = input.cols();
   ws->activations.resize(layers);
-  for (int l = 0; l < layers; ++l) {
-    Matrix<Scalar>& out = ws->activations[l];
-    out.resize(spec_.layer_output(l), batch);
-    if (l == 0) {
-      out.noalias() = weight(0) * input;
-    } else {
-      out.noalias() = weight(l) * ws->activations[l - 1];
-    }
-    out.colwise() += bias(l);
-    if (l + 1 < layers) {
-      if (spec_.activation == Activation::kTanh) {
-        out.array() = out.array().tanh();
+  for (int l = 0; l < layers; ++l) ws->activations[l].resize(spec_.layer_output(l), batch);
+  for (Eigen::Index begin = 0; begin < batch; begin += kColumnBlock) {
+    const Eigen::Index n = std::min(kColumnBlock, batch - begin);
+    for (int l = 0; l < layers; ++l) {
+      auto out = ws->activations[l].middleCols(begin, n);
+      if (l == 0) {
+        out.noalias() = weight(0) * input.middleCols(begin, n);
       } else {
-        out.array() = out.array().max(Scalar(0));
+        out.noalias() = weight(l) * ws->activations[l - 1].middleCols(begin, n);
+      }
+      out.colwise() += bias(l);
+      if (l + 1 < layers) {
+        if (spec_.activation == Activation::kTanh) {
+          out.array() = out.array().tanh();
+        } else {
+          out.array() = out.array().max(Scalar(0));
+        }
       }
     }
   }
@@ -92,29 +105,46 @@ template <typename Scalar>
 void Mlp<Scalar>::Backward(const MatrixRef<Scalar>& input, const MatrixRef<Scalar>& d_output,
                            MlpWorkspace<Scalar>* ws, Vector<Scalar>* gradient) const {
   const int layers = spec_.num_layers();
+  const Eigen::Index batch = input.cols();
   gradient->resize(parameters_.size());
-  Matrix<Scalar>& delta = ws->delta;
-  Matrix<Scalar>& delta_next = ws->delta_next;
-  delta = d_output;  // output layer is linear: dL/dz_{L-1} = dL/dy
-  for (int l = layers - 1; l >= 0; --l) {
-    Map grad_w(gradient->data() + weight_offset(l), spec_.layer_output(l), spec_.layer_input(l));
-    Eigen::Map<Vector<Scalar>> grad_b(gradient->data() + bias_offset(l), spec_.layer_output(l));
-    if (l == 0) {
-      grad_w.noalias() = delta * input.transpose();
-    } else {
-      grad_w.noalias() = delta * ws->activations[l - 1].transpose();
+  // Two buffers of the widest layer's height, used through topRows() views, so that no layer resizes
+  // (and reallocates) them.
+  Eigen::Index width = spec_.output_dim;
+  for (int h : spec_.hidden_sizes) width = std::max<Eigen::Index>(width, h);
+  const Eigen::Index block = std::min(kColumnBlock, batch);
+  ws->delta.resize(width, block);
+  ws->delta_next.resize(width, block);
+  for (Eigen::Index begin = 0; begin < batch; begin += kColumnBlock) {
+    const Eigen::Index n = std::min(kColumnBlock, batch - begin);
+    const bool first_block = begin == 0;
+    Matrix<Scalar>* delta = &ws->delta;
+    Matrix<Scalar>* delta_next = &ws->delta_next;
+    // The output layer is linear: dL/dz_{L-1} = dL/dy.
+    delta->topLeftCorner(spec_.output_dim, n) = d_output.middleCols(begin, n);
+    for (int l = layers - 1; l >= 0; --l) {
+      const auto d = delta->topLeftCorner(spec_.layer_output(l), n);  // dL/dz_l of this block
+      Map grad_w(gradient->data() + weight_offset(l), spec_.layer_output(l), spec_.layer_input(l));
+      Eigen::Map<Vector<Scalar>> grad_b(gradient->data() + bias_offset(l), spec_.layer_output(l));
+      const auto layer_input =
+          l == 0 ? input.middleCols(begin, n) : MatrixRef<Scalar>(ws->activations[l - 1].middleCols(begin, n));
+      if (first_block) {
+        grad_w.noalias() = d * layer_input.transpose();
+        grad_b.noalias() = d.rowwise().sum();
+      } else {
+        grad_w.noalias() += d * layer_input.transpose();
+        grad_b.noalias() += d.rowwise().sum();
+      }
+      if (l == 0) break;  // no gradient w.r.t. the input is needed
+      auto d_prev = delta_next->topLeftCorner(spec_.layer_input(l), n);
+      d_prev.noalias() = weight(l).transpose() * d;
+      const auto a = layer_input.array();  // the activation that fed layer l
+      if (spec_.activation == Activation::kTanh) {
+        d_prev.array() *= (Scalar(1) - a.square());
+      } else {
+        d_prev.array() *= (a > Scalar(0)).template cast<Scalar>();
+      }
+      std::swap(delta, delta_next);
     }
-    grad_b.noalias() = delta.rowwise().sum();
-    if (l == 0) break;  // no gradient w.r.t. the input is needed
-    delta_next.resize(spec_.layer_input(l), delta.cols());
-    delta_next.noalias() = weight(l).transpose() * delta;
-    const auto a = ws->activations[l - 1].array();  // the activation that fed layer l
-    if (spec_.activation == Activation::kTanh) {
-      delta_next.array() *= (Scalar(1) - a.square());
-    } else {
-      delta_next.array() *= (a > Scalar(0)).template cast<Scalar>();
-    }
-    delta.swap(delta_next);
   }
 }
 

@@ -16,6 +16,12 @@
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdlib>
+
+#include "common/blas_threads.h"
 #include "common/td_update.h"
 #include "tools/bench/flop_peak.h"
 
@@ -34,6 +40,7 @@ struct Options {
   int updates = 20;
   int repeats = 5;
   bool torch = true;
+  std::string blas_kernel = "auto";
   std::string torch_script = std::string(RQF_SOURCE_DIR) + "/tools/bench/run_torch_reference.sh";
 };
 
@@ -43,13 +50,16 @@ double Median(std::vector<double> v) {
   return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
-// FLOPs of one update, counted as 2 per multiply-add of the matrix products: per agent, the
-// prediction's forward and backward (weight gradients of every layer, input gradients of all but the
-// first), the target's forward on s', and the (M x K) x (K x B) candidate values.
+// FLOPs of one update, counted as 2 per multiply-add of the matrix products (elementwise work is not
+// counted): per agent, the prediction's forward, its backward (weight gradients of every layer, input
+// gradients of all but the first), the target's forward on s', and the (M x K) x (K x B) candidate
+// values. For the paper's shape this is the PyTorch reference's count too (2.33e9).
 double UpdateFlops(const Options& o, const MlpSpec& spec, int num_coefficients) {
   const double macs = double(spec.forward_macs());
   const double first_layer = double(spec.layer_input(0)) * spec.layer_output(0);
-  const double per_agent = 2.0 * o.batch * (3 * macs - first_layer) + 2.0 * o.samples * num_coefficients * o.batch;
+  const double forward = macs, weight_gradients = macs, input_gradients = macs - first_layer, target = macs;
+  const double per_agent = 2.0 * o.batch * (forward + weight_gradients + input_gradients + target) +
+                           2.0 * o.samples * num_coefficients * o.batch;
   return o.agents * per_agent;
 }
 
@@ -93,8 +103,10 @@ Timing TimeUpdates(const Options& o, UpdateRule rule, const QFunctionalSpec& spe
 }
 
 // Runs the PyTorch reference; returns its last output line (a JSON object) or "" if it failed.
-std::string RunTorchReference(const Options& o) {
-  const std::string command = fmt::format("bash '{}' --updates {} --algo both 2>&1", o.torch_script, o.updates * 2);
+std::string RunTorchReference(const Options& o, const std::string& coretype) {
+  std::string command = fmt::format("bash '{}' --updates {} --algo both", o.torch_script, o.updates * 2);
+  if (!coretype.empty()) command += " --coretype " + coretype;
+  command += " 2>&1";
   std::unique_ptr<FILE, int (*)(FILE*)> pipe(popen(command.c_str(), "r"), pclose);
   if (!pipe) return "";
   std::string output;
@@ -124,6 +136,49 @@ std::string JsonField(const std::string& json, const std::string& key) {
   return m[2].matched ? m[2].str() : m[1].str();
 }
 
+// OpenBLAS picks its kernel when the library loads, from OPENBLAS_CORETYPE or, unset, from the CPU. Some
+// machines set OPENBLAS_CORETYPE to an older kernel in their environment (because old OpenBLAS builds
+// computed wrongly with newer ones); `--blas-kernel auto` re-executes the benchmark once with the variable
+// removed, so that OpenBLAS detects the CPU, and then checks that the kernel multiplies correctly.
+bool ReexecForBlasKernel(const Options& o, char** argv) {
+#ifdef RQF_HAVE_OPENBLAS
+  if (getenv("RQF_BENCH_BLAS_REEXEC")) return false;
+  if (o.blas_kernel == "inherit") return false;
+  const char* current = getenv("OPENBLAS_CORETYPE");
+  if (o.blas_kernel == "auto") {
+    if (!current) return false;
+    unsetenv("OPENBLAS_CORETYPE");
+  } else {
+    if (current && o.blas_kernel == current) return false;
+    setenv("OPENBLAS_CORETYPE", o.blas_kernel.c_str(), 1);
+  }
+  setenv("RQF_BENCH_BLAS_REEXEC", current ? current : "", 1);
+  execv("/proc/self/exe", argv);
+  fmt::print(stderr, "rqf-bench-learner: could not re-execute itself to select the BLAS kernel\n");
+#endif
+  return false;
+}
+
+// Largest error of a (256 x 256) x (256 x 128) product through Eigen (and so the BLAS) against the same
+// product summed in double precision, relative to the inputs' scale.
+double ProductError() {
+  const MatrixXf w = MatrixXf::Random(256, 256), a = MatrixXf::Random(256, 128);
+  MatrixXf z(256, 128);
+  z.noalias() = w * a;
+  double worst = 0.0;
+  for (int j = 0; j < 128; ++j) {
+    for (int i = 0; i < 256; ++i) {
+      double sum = 0.0, scale = 0.0;
+      for (int k = 0; k < 256; ++k) {
+        sum += double(w(i, k)) * a(k, j);
+        scale += std::abs(double(w(i, k)) * a(k, j));
+      }
+      worst = std::max(worst, std::abs(sum - z(i, j)) / std::max(scale, 1e-30));
+    }
+  }
+  return worst;
+}
+
 int Main(int argc, char** argv) {
   Options o;
   CLI::App app{"rqf-bench-learner: ms per RQF and IQF update of the paper's shape, against PyTorch"};
@@ -137,10 +192,23 @@ int Main(int argc, char** argv) {
   app.add_option("--warmup", o.warmup, "untimed updates first")->check(CLI::NonNegativeNumber);
   app.add_flag("!--no-torch", o.torch, "skip the PyTorch reference");
   app.add_option("--torch-script", o.torch_script, "the PyTorch reference's wrapper script");
+  app.add_option("--blas-kernel", o.blas_kernel,
+                 "OpenBLAS kernel: auto (detect the CPU, ignoring OPENBLAS_CORETYPE), inherit (the environment's), "
+                 "or a core name such as Cooperlake; the PyTorch reference gets the same kernel");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? 0 : 2;
+  }
+
+  ReexecForBlasKernel(o, argv);
+  UseSingleThreadedBlas();
+  const std::string blas = BlasDescription();
+  const double product_error = ProductError();
+  if (product_error > 1e-5) {
+    fmt::print(stderr, "rqf-bench-learner: the BLAS ({}) multiplies wrongly here (relative error {:.2g}); rerun with "
+               "--blas-kernel inherit or another kernel\n", blas, product_error);
+    return 1;
   }
 
   QFunctionalSpec spec;
@@ -152,6 +220,7 @@ int Main(int argc, char** argv) {
 
   fmt::print("rqf-bench-learner: {} agents, obs {}, {} x {} tanh, K = 6, batch {}, {} target actions, {} thread(s)\n",
              o.agents, o.observation_dim, o.layers, o.hidden, o.batch, o.samples, threads);
+  fmt::print("matrix products: {} (relative error {:.1g} against double precision)\n", blas, product_error);
   const double peak = bench::MeasureFmaPeakGflops(threads);
   const Timing rqf = TimeUpdates(o, UpdateRule::kRelational, spec, pool);
   const Timing iqf = TimeUpdates(o, UpdateRule::kIndependent, spec, pool);
@@ -160,7 +229,11 @@ int Main(int argc, char** argv) {
   std::string torch_json;
   double torch_rqf = 0, torch_iqf = 0;
   if (o.torch) {
-    torch_json = RunTorchReference(o);
+    std::string coretype;
+#ifdef RQF_HAVE_OPENBLAS
+    coretype = blas.substr(blas.rfind(' ') + 1);  // the kernel name ends BlasDescription()
+#endif
+    torch_json = RunTorchReference(o, coretype);
     if (!torch_json.empty()) {
       torch_rqf = std::stod(JsonField(torch_json, "torch_rqf_ms_per_update"));
       torch_iqf = std::stod(JsonField(torch_json, "torch_iqf_ms_per_update"));
@@ -184,8 +257,8 @@ int Main(int argc, char** argv) {
   std::string json = fmt::format(
       "{{\"rqf_ms_per_update\": {:.3f}, \"iqf_ms_per_update\": {:.3f}, \"gflops_achieved\": {:.1f}, "
       "\"peak_gflops\": {:.1f}, \"fraction_of_peak\": {:.3f}, \"flops_per_update\": {:.4g}, \"threads\": {}, "
-      "\"batch\": {}, \"agents\": {}, \"target_samples\": {}",
-      rqf.median_ms, iqf.median_ms, gflops, peak, gflops / peak, flops, threads, o.batch, o.agents, o.samples);
+      "\"batch\": {}, \"agents\": {}, \"target_samples\": {}, \"blas\": \"{}\"",
+      rqf.median_ms, iqf.median_ms, gflops, peak, gflops / peak, flops, threads, o.batch, o.agents, o.samples, blas);
   if (torch_rqf > 0) {
     json += fmt::format(
         ", \"torch_ms_per_update\": {:.3f}, \"torch_iqf_ms_per_update\": {:.3f}, \"speedup_vs_torch\": {:.2f}, "
