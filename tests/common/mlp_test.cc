@@ -45,6 +45,32 @@ TEST(MlpTest, TanhGradientMatchesFiniteDifferences) { ExpectGradientMatchesFinit
 
 TEST(MlpTest, ReluGradientMatchesFiniteDifferences) { ExpectGradientMatchesFiniteDifferences(Activation::kRelu); }
 
+// Batches larger than one column block (128) are processed block by block; the result must not depend
+// on that: the gradient of a sum over samples is the sum of the sub-batches' gradients.
+TEST(MlpTest, ABatchSpanningSeveralColumnBlocksGivesTheSameOutputsAndGradient) {
+  const MlpSpec spec{/*input_dim=*/5, /*hidden_sizes=*/{9, 7}, /*output_dim=*/3, Activation::kTanh};
+  Mlp<double> mlp(spec);
+  Rng rng(4);
+  mlp.Initialize(rng);
+  const Matrix<double> input = Matrix<double>::Random(5, 300);
+  const Matrix<double> d_output = Matrix<double>::Random(3, 300);
+  MlpWorkspace<double> ws;
+  mlp.Forward(input, &ws);
+  const Matrix<double> output = ws.output();
+  Vector<double> whole;
+  mlp.Backward(input, d_output, &ws, &whole);
+
+  Vector<double> sum = Vector<double>::Zero(whole.size()), part;
+  for (int begin = 0; begin < 300; begin += 100) {
+    MlpWorkspace<double> part_ws;
+    mlp.Forward(input.middleCols(begin, 100), &part_ws);
+    EXPECT_LT((part_ws.output() - output.middleCols(begin, 100)).cwiseAbs().maxCoeff(), 1e-12);
+    mlp.Backward(input.middleCols(begin, 100), d_output.middleCols(begin, 100), &part_ws, &part);
+    sum += part;
+  }
+  EXPECT_LT((whole - sum).cwiseAbs().maxCoeff(), 1e-10);
+}
+
 TEST(MlpTest, ParametersLiveInOneBufferLayerByLayer) {
   const MlpSpec spec{42, {256, 256, 256}, 6, Activation::kTanh};
   Mlp<float> mlp(spec);
