@@ -30,8 +30,8 @@ struct PubSubTypeOf<Control> {
   using Type = ControlPubSubType;
 };
 template <>
-struct PubSubTypeOf<Status> {
-  using Type = StatusPubSubType;
+struct PubSubTypeOf<ProcessHeartbeat> {
+  using Type = ProcessHeartbeatPubSubType;
 };
 
 template <typename T>

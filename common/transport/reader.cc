@@ -187,6 +187,6 @@ template class Reader<TransitionBatch>;
 template class Reader<EpisodeReport>;
 template class Reader<Params>;
 template class Reader<Control>;
-template class Reader<Status>;
+template class Reader<ProcessHeartbeat>;
 
 }  // namespace rqf::transport

@@ -66,6 +66,6 @@ extern template class Reader<TransitionBatch>;
 extern template class Reader<EpisodeReport>;
 extern template class Reader<Params>;
 extern template class Reader<Control>;
-extern template class Reader<Status>;
+extern template class Reader<ProcessHeartbeat>;
 
 }  // namespace rqf::transport

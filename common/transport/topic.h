@@ -13,7 +13,7 @@ class TransitionBatch;
 class EpisodeReport;
 class Params;
 class Control;
-class Status;
+class ProcessHeartbeat;
 }  // namespace rqf
 
 namespace rqf::transport {
@@ -45,7 +45,7 @@ struct TopicOf<Control> {
   static constexpr Topic kTopic = Topic::kControl;
 };
 template <>
-struct TopicOf<Status> {
+struct TopicOf<ProcessHeartbeat> {
   static constexpr Topic kTopic = Topic::kStatus;
 };
 

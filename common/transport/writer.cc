@@ -154,6 +154,6 @@ template class Writer<TransitionBatch>;
 template class Writer<EpisodeReport>;
 template class Writer<Params>;
 template class Writer<Control>;
-template class Writer<Status>;
+template class Writer<ProcessHeartbeat>;
 
 }  // namespace rqf::transport

@@ -73,6 +73,6 @@ extern template class Writer<TransitionBatch>;
 extern template class Writer<EpisodeReport>;
 extern template class Writer<Params>;
 extern template class Writer<Control>;
-extern template class Writer<Status>;
+extern template class Writer<ProcessHeartbeat>;
 
 }  // namespace rqf::transport

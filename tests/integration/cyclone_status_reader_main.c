@@ -1,4 +1,4 @@
-/* A Cyclone DDS reader of rqf::Status, for the interoperability test: shows that a second DDS
+/* A Cyclone DDS reader of rqf::ProcessHeartbeat, for the interoperability test: shows that a second DDS
  * implementation can read rqf's topics from the IDL alone (module rqf, @final, keyless).
  *
  *   rqf_cyclone_status_reader DOMAIN TOPIC COUNT TIMEOUT_S
@@ -30,7 +30,7 @@ int main(int argc, char** argv) {
     fprintf(stderr, "dds_create_participant: %s\n", dds_strretcode(-participant));
     return 2;
   }
-  const dds_entity_t topic = dds_create_topic(participant, &rqf_Status_desc, topic_name, NULL, NULL);
+  const dds_entity_t topic = dds_create_topic(participant, &rqf_ProcessHeartbeat_desc, topic_name, NULL, NULL);
   if (topic < 0) {
     fprintf(stderr, "dds_create_topic: %s\n", dds_strretcode(-topic));
     return 2;
@@ -60,7 +60,7 @@ int main(int argc, char** argv) {
     dds_sample_info_t infos[1];
     const dds_return_t n = dds_take(reader, samples, infos, 1, 1);
     if (n > 0 && infos[0].valid_data) {
-      const rqf_Status* s = (const rqf_Status*)samples[0];
+      const rqf_ProcessHeartbeat* s = (const rqf_ProcessHeartbeat*)samples[0];
       printf("SAMPLE run_id=%s process_kind=%u id=%" PRIu32 " host=%s pid=%" PRId32
              " state=%u env_steps_per_s=%.4f "
              "updates_per_s=%.4f samples_per_s=%.4f last_version_seen=%" PRIu64 " timestamp_ns=%" PRId64 "\n",

@@ -35,7 +35,7 @@ constexpr char kCycloneConfig[] =
     "</Domain></CycloneDDS>";
 
 // The line the Cyclone reader prints for `s` (same format as cyclone_status_reader_main.c).
-std::string ExpectedLine(const Status& s) {
+std::string ExpectedLine(const ProcessHeartbeat& s) {
   char line[1024];
   std::snprintf(
       line, sizeof(line),
@@ -52,8 +52,8 @@ TEST(CycloneInteropTest, CycloneDdsReadsTheStatusTopicThatFastDdsWrites) {
   const ParticipantOptions options = testing::TestParticipantOptions("cyclone", "rqf-test-publisher");
   std::unique_ptr<Participant> participant;
   ASSERT_TRUE(Participant::Create(options, &participant).ok());
-  std::unique_ptr<Writer<Status>> writer;
-  ASSERT_TRUE(Writer<Status>::Create(*participant, &writer).ok());
+  std::unique_ptr<Writer<ProcessHeartbeat>> writer;
+  ASSERT_TRUE(Writer<ProcessHeartbeat>::Create(*participant, &writer).ok());
 
   ASSERT_EQ(setenv("CYCLONEDDS_URI", kCycloneConfig, /*overwrite=*/1), 0);
   testing::ChildProcess reader({RQF_CYCLONE_STATUS_READER, std::to_string(options.domain_id),
@@ -63,7 +63,7 @@ TEST(CycloneInteropTest, CycloneDdsReadsTheStatusTopicThatFastDdsWrites) {
   TransportStatus status = writer->WaitForMatchedReaders(1, seconds(30));
   ASSERT_TRUE(status.ok()) << "Cyclone DDS reader never matched: " << status.ToString();
 
-  const Status sample = testing::MakeStatus(/*seed=*/7);
+  const ProcessHeartbeat sample = testing::MakeHeartbeat(/*seed=*/7);
   std::string line;
   // Best effort: write until the reader has one (it may still be matching our writer).
   const Clock::time_point deadline = Clock::now() + seconds(30);

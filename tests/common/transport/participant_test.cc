@@ -114,12 +114,12 @@ TEST(ParticipantTest, RejectsDiscoveryServerWithoutAPort) {
 TEST(ParticipantTest, EndpointsMayOutliveTheirParticipant) {
   std::unique_ptr<Participant> participant;
   ASSERT_TRUE(Participant::Create(TestParticipantOptions("lifetime"), &participant).ok());
-  std::unique_ptr<Writer<Status>> writer;
-  std::unique_ptr<Reader<Status>> reader;
-  ASSERT_TRUE(Writer<Status>::Create(*participant, &writer).ok());
-  ASSERT_TRUE(Reader<Status>::Create(*participant, &reader).ok());
+  std::unique_ptr<Writer<ProcessHeartbeat>> writer;
+  std::unique_ptr<Reader<ProcessHeartbeat>> reader;
+  ASSERT_TRUE(Writer<ProcessHeartbeat>::Create(*participant, &writer).ok());
+  ASSERT_TRUE(Reader<ProcessHeartbeat>::Create(*participant, &reader).ok());
   participant.reset();  // the entities stay alive until the last endpoint goes
-  EXPECT_TRUE(writer->Write(testing::MakeStatus(1), std::chrono::milliseconds(100)).ok());
+  EXPECT_TRUE(writer->Write(testing::MakeHeartbeat(1), std::chrono::milliseconds(100)).ok());
   reader.reset();
   writer.reset();  // the participant is deleted here, after its last endpoint (ASan checks the order)
 }

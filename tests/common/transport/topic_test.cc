@@ -16,7 +16,7 @@ TEST(TopicTest, EachWireTypeHasItsOwnTopic) {
   EXPECT_EQ(TopicSuffix(TopicOf<EpisodeReport>::kTopic), "episodes");
   EXPECT_EQ(TopicSuffix(TopicOf<Params>::kTopic), "params");
   EXPECT_EQ(TopicSuffix(TopicOf<Control>::kTopic), "control");
-  EXPECT_EQ(TopicSuffix(TopicOf<Status>::kTopic), "status");
+  EXPECT_EQ(TopicSuffix(TopicOf<ProcessHeartbeat>::kTopic), "status");
 }
 
 TEST(TopicTest, DefaultQosIsTheDesignedContract) {
@@ -37,7 +37,7 @@ TEST(TopicTest, DefaultQosIsTheDesignedContract) {
   EXPECT_EQ(control.depth, 1);
 
   EXPECT_EQ(DefaultQos<EpisodeReport>().history, History::kKeepAll);
-  EXPECT_EQ(DefaultQos<Status>().reliability, Reliability::kBestEffort);
+  EXPECT_EQ(DefaultQos<ProcessHeartbeat>().reliability, Reliability::kBestEffort);
   for (Topic topic :
        {Topic::kTransitions, Topic::kEpisodes, Topic::kParams, Topic::kControl, Topic::kStatus}) {
     EXPECT_TRUE(DefaultQos(topic).Validate().ok()) << TopicSuffix(topic);

@@ -143,8 +143,8 @@ Control MakeControl(uint64_t seed) {
   return control;
 }
 
-Status MakeStatus(uint64_t seed) {
-  Status status;
+ProcessHeartbeat MakeHeartbeat(uint64_t seed) {
+  ProcessHeartbeat status;
   status.run_id("run-" + std::to_string(seed));
   status.process_kind(kProcessTrainActor);
   status.id(static_cast<uint32_t>(seed + 1));

@@ -38,7 +38,7 @@ EpisodeReport MakeEpisodeReport(uint64_t seed, uint32_t length);
 // `num_agents` agents of the paper's shape (2.3 MB for 4 agents), values depending on `version`.
 Params MakeParams(uint64_t version, uint32_t num_agents);
 Control MakeControl(uint64_t seed);
-Status MakeStatus(uint64_t seed);
+ProcessHeartbeat MakeHeartbeat(uint64_t seed);
 
 // A cheap checksum of the weights, to compare a received Params with what was sent.
 double ParamsChecksum(const Params& params);

@@ -97,7 +97,7 @@ TEST_F(WriterReaderTest, ParamsOfThePapersSizeRoundTrip) {
 
 TEST_F(WriterReaderTest, ControlRoundTripsEveryField) { ExpectRoundTrip(testing::MakeControl(/*seed=*/9)); }
 
-TEST_F(WriterReaderTest, StatusRoundTripsEveryField) { ExpectRoundTrip(testing::MakeStatus(/*seed=*/4)); }
+TEST_F(WriterReaderTest, HeartbeatRoundTripsEveryField) { ExpectRoundTrip(testing::MakeHeartbeat(/*seed=*/4)); }
 
 TEST_F(WriterReaderTest, LateJoiningReaderGetsOnlyTheLastParams) {
   std::unique_ptr<Writer<Params>> writer;
