@@ -180,7 +180,7 @@ bool SampleValidator::Restore(const std::map<std::string, int64_t>& rejected_by_
 std::string CheckEpisodeReport(const EpisodeReport& report, const std::string& run_id) {
   if (report.run_id() != run_id) return "foreign_run";
   if (report.role() != kRoleTrain && report.role() != kRoleEval) return "role";
-  const RewardTerms& terms = report.reward_terms();
+  const EpisodeRewardTerms& terms = report.reward_terms();
   if (!std::isfinite(report.episode_return()) || !std::isfinite(terms.stable()) ||
       !std::isfinite(terms.forward()) || !std::isfinite(terms.control()) ||
       !std::isfinite(terms.flip_penalty()) || !AllFinite(report.trajectory_xy())) {

@@ -11,3 +11,10 @@ rqf_add_test(NAME learner_engine_test SOURCES learner_engine_test.cc LIBS rqf_le
 rqf_add_test(NAME replay_snapshot_test SOURCES replay_snapshot_test.cc LIBS rqf_learner_engine LABELS unit TIMEOUT 60)
 rqf_add_test(NAME learner_checkpoint_test SOURCES learner_checkpoint_test.cc LIBS rqf_learner_engine LABELS unit
              TIMEOUT 60)
+
+# rqf-learner as a real process over real DDS; the test plays the actors (label integration).
+rqf_add_test(NAME learner_process_test SOURCES learner_process_test.cc ${PROJECT_SOURCE_DIR}/tests/integration/child_process.cc
+             LIBS rqf_learner_engine rqf_transport rqf_config LABELS integration TIMEOUT 600)
+target_compile_definitions(learner_process_test PRIVATE RQF_LEARNER_BINARY="$<TARGET_FILE:rqf-learner>"
+                           RQF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(learner_process_test rqf-learner)

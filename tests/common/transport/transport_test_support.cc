@@ -78,7 +78,7 @@ EpisodeReport MakeEpisodeReport(uint64_t seed, uint32_t length) {
   report.length(length);
   report.flipped(true);
   report.malfunction_in_force(true);
-  RewardTerms terms;
+  EpisodeRewardTerms terms;
   terms.stable(0.01f * static_cast<float>(length));
   terms.forward(Value(seed, 2));
   terms.control(Value(seed, 3) + 2.0f);

@@ -1,0 +1,280 @@
+// rqf-learner: the learner process of a run. Loads the config, joins the run's DDS domain, feeds the
+// actors' transitions and episode reports to the LearnerEngine and publishes its weights and control
+// state until the run is complete or it is stopped (SIGINT / SIGTERM); see learner/learner_process.h.
+//
+// Exit codes: 0 the run completed or was stopped cleanly (a checkpoint was written); 2 a usage or config
+// error (the message names the file, line and field); 1 a runtime failure.
+//
+// Standard output carries two machine-readable JSON lines for launchers and tests:
+//   {"event":"ready",...}  once the topics are up (run id, config hash, domain, topic prefix, run dir)
+//   {"event":"final",...}  at exit (counters, rejections by reason)
+// Logs go to standard error and to <run dir>/learner.log.
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <spdlog/sinks/basic_file_sink.h>
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+#include <CLI/CLI.hpp>
+
+#include "common/config/config_flags.h"
+#include "common/config/config_hash.h"
+#include "common/config/config_loader.h"
+#include "common/status.h"
+#include "common/transport/participant_flags.h"
+#include "learner/learner_engine.h"
+#include "learner/learner_process.h"
+#include "learner/run_identity.h"
+#include "learner/transport_options.h"
+
+namespace {
+
+volatile std::sig_atomic_t g_signal = 0;
+
+void OnSignal(int signal) { g_signal = signal; }
+
+struct Flags {
+  rqf::ConfigFlags config;
+  rqf::transport::ParticipantOptions dds;
+  std::string run_dir;
+  bool resume = false;
+  std::string log_level = "info";
+  int update_threads = 1;
+  int stats_every_updates = 100;
+  bool snapshot_replay = false;
+  int control_period_ms = 50;
+  int log_period_ms = 5000;
+};
+
+// A log to stderr now; the run directory's file is added once it is known.
+void SetUpStderrLogging(spdlog::level::level_enum level) {
+  auto logger = std::make_shared<spdlog::logger>("rqf-learner",
+                                                 std::make_shared<spdlog::sinks::stderr_color_sink_mt>());
+  logger->set_level(level);
+  logger->set_pattern("[%Y-%m-%d %H:%M:%S.%e] [%^%l%$] %v");
+  logger->flush_on(spdlog::level::info);
+  spdlog::set_default_logger(logger);
+}
+
+rqf::Status AddFileLogging(const std::filesystem::path& file) {
+  try {
+    auto sink = std::make_shared<spdlog::sinks::basic_file_sink_mt>(file.string(), /*truncate=*/false);
+    sink->set_pattern("[%Y-%m-%d %H:%M:%S.%e] [%l] [%t] %v");
+    spdlog::default_logger()->sinks().push_back(sink);
+  } catch (const spdlog::spdlog_ex& e) {
+    return rqf::IoError("cannot open the log file " + file.string() + ": " + e.what());
+  }
+  return rqf::Status::Ok();
+}
+
+std::string JsonEscape(const std::string& text) {
+  std::string out;
+  for (char c : text) {
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += c;
+    } else if (static_cast<unsigned char>(c) < 0x20) {
+      char buffer[8];
+      std::snprintf(buffer, sizeof(buffer), "\\u%04x", c);
+      out += buffer;
+    } else {
+      out += c;
+    }
+  }
+  return out;
+}
+
+void PrintFinalLine(const rqf::LearnerProcessSummary& s) {
+  std::string rejected = "{";
+  for (const auto& [reason, count] : s.stats.rejected_by_reason) {
+    if (rejected.size() > 1) rejected += ',';
+    rejected += "\"" + JsonEscape(reason) + "\":" + std::to_string(count);
+  }
+  rejected += "}";
+  std::string episodes_rejected = "{";
+  for (const auto& [reason, count] : s.stats.episodes_rejected) {
+    if (episodes_rejected.size() > 1) episodes_rejected += ',';
+    episodes_rejected += "\"" + JsonEscape(reason) + "\":" + std::to_string(count);
+  }
+  episodes_rejected += "}";
+  std::printf(
+      "{\"event\":\"final\",\"done\":%s,\"stopped_by_request\":%s,\"updates\":%lld,\"env_steps\":%lld,"
+      "\"replay_size\":%lld,\"global_episodes\":%lld,\"weights_version\":%llu,\"weights_published\":%lld,"
+      "\"eval_rounds_done\":%lld,\"final_tests_done\":%lld,\"batches_received\":%lld,"
+      "\"episodes_received\":%lld,\"episodes_rejected_total\":%lld,\"rejected_total\":%lld,"
+      "\"rejected_by_reason\":%s,\"episodes_rejected\":%s,\"heartbeats_received\":%lld,"
+      "\"weights_ack_timeouts\":%lld}\n",
+      s.stats.done ? "true" : "false", s.stopped_by_request ? "true" : "false", (long long)s.stats.updates,
+      (long long)s.stats.env_steps, (long long)s.stats.replay_size, (long long)s.stats.global_episodes,
+      (unsigned long long)s.stats.weights_version, (long long)s.stats.weights_published,
+      (long long)s.stats.eval_rounds_done, (long long)s.stats.final_tests_done, (long long)s.batches_received,
+      (long long)s.episodes_received, (long long)s.episodes_rejected, (long long)s.stats.rejected_total,
+      rejected.c_str(), episodes_rejected.c_str(), (long long)s.heartbeats_received,
+      (long long)s.weights_ack_timeouts);
+  std::fflush(stdout);
+}
+
+// Everything after the command line; returns the status main turns into the exit code.
+rqf::Status RunLearner(const Flags& flags, const CLI::App& app) {
+  // The config: --config, or on --resume without it, the run directory's resolved config.
+  rqf::ConfigFlags config_flags = flags.config;
+  if (config_flags.config_path.empty()) {
+    if (!flags.resume || flags.run_dir.empty()) {
+      return rqf::InvalidArgumentError("--config is required (or --resume with --run-dir)");
+    }
+    config_flags.config_path = (std::filesystem::path(flags.run_dir) / rqf::kResolvedConfigFileName).string();
+  }
+  RQF_ASSIGN_OR_RETURN(const rqf::config::RunConfig config, rqf::LoadConfigFromFlags(config_flags));
+  const std::filesystem::path run_dir =
+      flags.run_dir.empty() ? rqf::RunDirectory(config) : std::filesystem::path(flags.run_dir);
+
+  // The run id: new, or the resumed run's.
+  std::string run_id;
+  rqf::StatusOr<std::string> stored = rqf::ReadRunId(run_dir);
+  if (flags.resume) {
+    if (!stored.ok()) return stored.status().Annotate("--resume " + run_dir.string());
+    run_id = *stored;
+  } else {
+    if (stored.ok()) {
+      return rqf::InvalidArgumentError("run directory " + run_dir.string() + " already holds run '" +
+                                       *stored + "': pass --resume to continue it, or another --run-dir");
+    }
+    if (stored.status().code() != rqf::StatusCode::kNotFound) return stored.status();
+    run_id = rqf::NewRunId(config.run().name());
+  }
+
+  std::error_code error;
+  std::filesystem::create_directories(run_dir, error);
+  if (error)
+    return rqf::IoError("cannot create the run directory " + run_dir.string() + ": " + error.message());
+  RQF_RETURN_IF_ERROR(AddFileLogging(run_dir / "learner.log"));
+  spdlog::info("rqf-learner: {} run '{}' in {} (config {}, hash {})", flags.resume ? "resuming" : "starting",
+               run_id, run_dir.string(), config_flags.config_path,
+               rqf::ConfigHashHex(rqf::ConfigHash(config)));
+  if (!flags.resume) {
+    RQF_RETURN_IF_ERROR(rqf::WriteResolvedConfig(config, run_dir));
+    RQF_RETURN_IF_ERROR(rqf::WriteRunId(run_dir, run_id));
+  }
+
+  rqf::LearnerEngineOptions engine_options;
+  engine_options.run_id = run_id;
+  engine_options.run_dir = run_dir;
+  engine_options.update_threads = flags.update_threads;
+  engine_options.stats_every_updates = flags.stats_every_updates;
+  engine_options.snapshot_replay = flags.snapshot_replay;
+  RQF_ASSIGN_OR_RETURN(std::unique_ptr<rqf::LearnerEngine> engine,
+                       rqf::LearnerEngine::Create(config, engine_options));
+  if (flags.resume) {
+    RQF_RETURN_IF_ERROR(
+        engine->RestoreLatest().Annotate("resuming from " + (run_dir / "checkpoints").string()));
+    const rqf::LearnerStats stats = engine->Stats();
+    spdlog::info("rqf-learner: resumed at {} updates, {} env steps, {} episodes, weights version {}",
+                 stats.updates, stats.env_steps, stats.global_episodes, stats.weights_version);
+  }
+
+  // The DDS options: the config's transport section, each flag given on the command line overriding it.
+  rqf::transport::ParticipantOptions dds =
+      rqf::ParticipantOptionsFromConfig(config.transport(), "rqf-learner");
+  if (app.count("--dds-domain") > 0) dds.domain_id = flags.dds.domain_id;
+  if (app.count("--dds-prefix") > 0) dds.topic_prefix = flags.dds.topic_prefix;
+  if (app.count("--dds-profile") > 0) dds.profile = flags.dds.profile;
+  if (app.count("--dds-profiles-dir") > 0) dds.profiles_dir = flags.dds.profiles_dir;
+  if (app.count("--discovery-server") > 0) dds.discovery_server = flags.dds.discovery_server;
+
+  rqf::LearnerProcessOptions process_options;
+  process_options.control_period = std::chrono::milliseconds(flags.control_period_ms);
+  process_options.log_period = std::chrono::milliseconds(flags.log_period_ms);
+  RQF_ASSIGN_OR_RETURN(std::unique_ptr<rqf::LearnerProcess> process,
+                       rqf::LearnerProcess::Create(engine.get(), dds, process_options));
+  std::printf(
+      "{\"event\":\"ready\",\"run_id\":\"%s\",\"config_hash\":\"%s\",\"domain_id\":%d,\"topic_prefix\":\"%"
+      "s\","
+      "\"run_dir\":\"%s\",\"pid\":%d}\n",
+      JsonEscape(run_id).c_str(), rqf::ConfigHashHex(engine->config_hash()).c_str(), dds.domain_id,
+      JsonEscape(dds.topic_prefix).c_str(), JsonEscape(run_dir.string()).c_str(), int(getpid()));
+  std::fflush(stdout);
+
+  // The signal flag is forwarded to the process by a watcher thread (a handler may only set a flag).
+  std::atomic<bool> finished{false};
+  std::thread watcher([&] {
+    while (!finished.load()) {
+      if (g_signal != 0) {
+        spdlog::info("rqf-learner: received signal {}", int(g_signal));
+        process->RequestStop();
+        return;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+  });
+  rqf::Status status = process->Run();
+  finished.store(true);
+  watcher.join();
+  PrintFinalLine(process->Summary());
+  return status;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"rqf-learner: the learner of an rqf run (replay, updates, weights and control over DDS)"};
+  Flags flags;
+  rqf::AddConfigFlags(app, &flags.config, /*config_required=*/false);
+  rqf::transport::AddParticipantFlags(&app, &flags.dds);
+  app.add_option("--run-dir", flags.run_dir,
+                 "Run directory (default: <run.root_dir>/<run.name> of the config)");
+  app.add_flag(
+      "--resume", flags.resume,
+      "Continue the run in the run directory from its latest checkpoint (same run id; --config may be "
+      "left out, the run directory's config.textproto is used)");
+  app.add_option("--log-level", flags.log_level, "trace, debug, info, warn, error, critical or off")
+      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}))
+      ->capture_default_str();
+  app.add_option("--update-threads", flags.update_threads,
+                 "Threads of the update (the agents run in parallel)")
+      ->check(CLI::Range(1, 64))
+      ->capture_default_str();
+  app.add_option("--stats-every-updates", flags.stats_every_updates,
+                 "A learner.csv row every this many updates")
+      ->check(CLI::Range(1, 1000000))
+      ->capture_default_str();
+  app.add_flag("--snapshot-replay", flags.snapshot_replay,
+               "Checkpoints also hold the replay contents (exact resume; large files)");
+  app.add_option("--control-period-ms", flags.control_period_ms,
+                 "The control state goes out at least this often")
+      ->check(CLI::Range(5, 10000))
+      ->capture_default_str();
+  app.add_option("--log-period-ms", flags.log_period_ms, "A progress log line this often")
+      ->check(CLI::Range(100, 3600000))
+      ->capture_default_str();
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : 2;
+  }
+  SetUpStderrLogging(spdlog::level::from_str(flags.log_level));
+
+  struct sigaction action {};
+  action.sa_handler = OnSignal;
+  sigemptyset(&action.sa_mask);
+  sigaction(SIGINT, &action, nullptr);
+  sigaction(SIGTERM, &action, nullptr);
+
+  const rqf::Status status = RunLearner(flags, app);
+  if (!status.ok()) {
+    spdlog::error("rqf-learner: {}", status.ToString());
+    spdlog::shutdown();
+    return rqf::ExitCodeFor(status);
+  }
+  spdlog::shutdown();
+  return 0;
+}

@@ -1,0 +1,322 @@
+#include "learner/learner_process.h"
+
+#include <unistd.h>
+
+#include <utility>
+#include <vector>
+
+#include <spdlog/spdlog.h>
+
+namespace rqf {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using std::chrono::milliseconds;
+
+// How long a peer may stay silent on rqf/status and still count as live in the progress line.
+constexpr auto kPeerLiveWindow = std::chrono::seconds(3);
+
+Status FromTransport(const transport::TransportStatus& status, const std::string& what) {
+  if (status.ok()) return Status::Ok();
+  StatusCode code = StatusCode::kInternal;
+  switch (status.code()) {
+    case transport::TransportCode::kInvalidArgument:
+      code = StatusCode::kInvalidArgument;
+      break;
+    case transport::TransportCode::kNotFound:
+      code = StatusCode::kNotFound;
+      break;
+    default:
+      break;
+  }
+  return Status(code, what + ": " + status.ToString());
+}
+
+const char* KindName(int kind) {
+  switch (ProcessKind(kind)) {
+    case ProcessKind::kLearner:
+      return "learner";
+    case ProcessKind::kTrainActor:
+      return "train actor";
+    case ProcessKind::kEvalActor:
+      return "eval actor";
+    case ProcessKind::kLauncher:
+      return "launcher";
+    case ProcessKind::kRecorder:
+      return "recorder";
+  }
+  return "unknown process";
+}
+
+double Seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
+
+}  // namespace
+
+StatusOr<std::unique_ptr<LearnerProcess>> LearnerProcess::Create(
+    LearnerEngine* engine, const transport::ParticipantOptions& participant_options,
+    const LearnerProcessOptions& options) {
+  if (engine == nullptr) return InvalidArgumentError("LearnerProcess needs an engine");
+  std::unique_ptr<LearnerProcess> process(new LearnerProcess(engine, options));
+  process->host_ = HostName();
+  RQF_RETURN_IF_ERROR(
+      FromTransport(transport::Participant::Create(participant_options, &process->participant_),
+                    "creating the DDS participant"));
+  const transport::Participant& p = *process->participant_;
+  RQF_RETURN_IF_ERROR(FromTransport(transport::Reader<TransitionBatch>::Create(p, &process->transitions_),
+                                    "creating the transitions reader"));
+  RQF_RETURN_IF_ERROR(FromTransport(transport::Reader<EpisodeReport>::Create(p, &process->episodes_),
+                                    "creating the episodes reader"));
+  RQF_RETURN_IF_ERROR(
+      FromTransport(HeartbeatReader::Create(p, &process->status_reader_), "creating the status reader"));
+  RQF_RETURN_IF_ERROR(
+      FromTransport(transport::Writer<Params>::Create(p, &process->params_), "creating the params writer"));
+  RQF_RETURN_IF_ERROR(FromTransport(transport::Writer<Control>::Create(p, &process->control_),
+                                    "creating the control writer"));
+  RQF_RETURN_IF_ERROR(
+      FromTransport(HeartbeatWriter::Create(p, &process->status_writer_), "creating the status writer"));
+  spdlog::info(
+      "learner: joined DDS domain {} with profile '{}', topics {}{{transitions,episodes,status,params,"
+      "control}}",
+      p.domain_id(), p.profile(), p.topic_prefix());
+  return process;
+}
+
+LearnerProcess::~LearnerProcess() { StopReaders(); }
+
+void LearnerProcess::TransitionsLoop() {
+  std::vector<TransitionBatch> batches;
+  while (!readers_stop_.load()) {
+    if (!transitions_->Take(size_t(options_.max_batches_per_take), milliseconds(50), &batches).ok()) continue;
+    for (const TransitionBatch& batch : batches) {
+      // Rejections are counted and logged (throttled) by the engine.
+      (void)engine_->Ingest(batch);
+      batches_received_.fetch_add(1);
+    }
+  }
+}
+
+void LearnerProcess::EpisodesLoop() {
+  std::vector<EpisodeReport> reports;
+  while (!readers_stop_.load()) {
+    if (!episodes_->Take(256, milliseconds(50), &reports).ok()) continue;
+    for (const EpisodeReport& report : reports) {
+      episodes_received_.fetch_add(1);
+      if (!engine_->OnEpisode(report)) episodes_rejected_.fetch_add(1);
+    }
+  }
+}
+
+void LearnerProcess::StatusLoop() {
+  std::vector<Heartbeat> heartbeats;
+  while (!readers_stop_.load()) {
+    if (!status_reader_->Take(64, milliseconds(100), &heartbeats).ok()) continue;
+    const auto now = Clock::now();
+    for (const Heartbeat& h : heartbeats) {
+      if (h.run_id != engine_->run_id()) continue;  // another run's process on the same topics
+      if (h.process_kind == uint8_t(ProcessKind::kLearner)) continue;  // our own heartbeat
+      heartbeats_received_.fetch_add(1);
+      std::lock_guard<std::mutex> lock(peers_mu_);
+      auto [it, inserted] = peers_.try_emplace({h.process_kind, h.id});
+      if (inserted) {
+        spdlog::info("learner: {} {} joined (host {}, pid {})", KindName(h.process_kind), h.id, h.host,
+                     h.pid);
+      } else if (it->second.pid != h.pid) {
+        spdlog::info("learner: {} {} restarted (pid {} -> {})", KindName(h.process_kind), h.id,
+                     it->second.pid, h.pid);
+      } else if (now - it->second.last_heard > kPeerLiveWindow) {
+        spdlog::info("learner: {} {} is back after {:.1f} s of silence", KindName(h.process_kind), h.id,
+                     Seconds(now - it->second.last_heard));
+      }
+      it->second.pid = h.pid;
+      it->second.last_heard = now;
+    }
+  }
+}
+
+void LearnerProcess::StopReaders() {
+  readers_stop_.store(true);
+  for (std::thread* t : {&transitions_thread_, &episodes_thread_, &status_thread_}) {
+    if (t->joinable()) t->join();
+  }
+}
+
+void LearnerProcess::MaybePublishWeights() {
+  const auto now = Clock::now();
+  if (weights_in_flight_) {
+    if (params_->WaitForAcknowledgments(milliseconds(0)).ok()) {
+      weights_in_flight_ = false;
+    } else if (now - weights_written_at_ < options_.weights_ack_timeout) {
+      return;  // keep training; the next version is taken once this one has arrived
+    } else {
+      ++weights_ack_timeouts_;
+      spdlog::debug(
+          "learner: weights not acknowledged by every reader after {} ms; publishing the next anyway",
+          options_.weights_ack_timeout.count());
+      weights_in_flight_ = false;
+    }
+  }
+  std::optional<Params> params = engine_->MaybeWeights();
+  if (!params) return;
+  // KEEP_LAST: never blocks.
+  const transport::TransportStatus status = params_->Write(*params, milliseconds(100));
+  if (!status.ok()) {
+    spdlog::error("learner: publishing weights version {}: {}", params->version(), status.ToString());
+    return;
+  }
+  spdlog::debug("learner: published weights version {} (after {} updates)", params->version(),
+                params->update_count());
+  weights_in_flight_ = true;
+  weights_written_at_ = now;
+}
+
+void LearnerProcess::PublishControl(Control control) {
+  const transport::TransportStatus status = control_->Write(control, milliseconds(100));
+  if (!status.ok()) {
+    spdlog::error("learner: publishing the control state: {}", status.ToString());
+    return;
+  }
+  ++control_published_;
+  last_control_ = std::move(control);
+  control_sent_ = true;
+  control_sent_at_ = Clock::now();
+}
+
+void LearnerProcess::MaybePublishControl(Clock::time_point now) {
+  const bool period_due = !control_sent_ || now - control_sent_at_ >= options_.control_period;
+  const bool may_send_change = now - control_sent_at_ >= options_.control_min_interval;
+  if (!period_due && !may_send_change) return;
+  Control control = engine_->ControlState();
+  if (period_due || !(control == last_control_)) PublishControl(std::move(control));
+}
+
+void LearnerProcess::PublishHeartbeat(ProcessState state) {
+  const LearnerStats stats = engine_->Stats();
+  const auto now = Clock::now();
+  Heartbeat h;
+  h.run_id = engine_->run_id();
+  h.process_kind = uint8_t(ProcessKind::kLearner);
+  h.id = 0;
+  h.host = host_;
+  h.pid = int32_t(getpid());
+  h.state = uint8_t(state);
+  h.updates_per_s = stats.updates_per_second;
+  const double dt = Seconds(now - last_heartbeat_);
+  h.samples_per_s = dt > 0 ? double(stats.env_steps - heartbeat_env_steps_) / dt : 0.0;
+  h.last_version_seen = stats.weights_version;
+  h.timestamp_ns = RealtimeNowNs();
+  heartbeat_env_steps_ = stats.env_steps;
+  last_heartbeat_ = now;
+  (void)status_writer_->Write(h);  // best effort
+}
+
+void LearnerProcess::LogProgress(const char* what) {
+  const LearnerStats stats = engine_->Stats();
+  const auto now = Clock::now();
+  const double dt = Seconds(now - last_log_);
+  const double updates_per_s = dt > 0 ? double(stats.updates - log_updates_) / dt : 0.0;
+  const double steps_per_s = dt > 0 ? double(stats.env_steps - log_env_steps_) / dt : 0.0;
+  int live_actors = 0;
+  {
+    std::lock_guard<std::mutex> lock(peers_mu_);
+    for (const auto& [key, peer] : peers_) {
+      const bool actor =
+          key.first == int(ProcessKind::kTrainActor) || key.first == int(ProcessKind::kEvalActor);
+      if (actor && now - peer.last_heard <= kPeerLiveWindow) ++live_actors;
+    }
+  }
+  std::string rejects;
+  for (const auto& [reason, count] : stats.rejected_by_reason) {
+    if (count == 0) continue;
+    rejects += rejects.empty() ? " (" : ", ";
+    rejects += reason + " " + std::to_string(count);
+  }
+  if (!rejects.empty()) rejects += ")";
+  spdlog::info(
+      "learner: {}: {} updates ({:.1f}/s), {} env steps ({:.0f}/s), replay {}, episodes {}/{}, phase {}, "
+      "epsilon {:.3f}, weights v{}, eval rounds {}, rejected batches {}{}, rejected episodes {}, live actors "
+      "{}",
+      what, stats.updates, updates_per_s, stats.env_steps, steps_per_s, stats.replay_size,
+      stats.global_episodes, engine_->config().total_training_episodes(), stats.phase, stats.epsilon,
+      stats.weights_version, stats.eval_rounds_done, stats.rejected_total, rejects, episodes_rejected_.load(),
+      live_actors);
+  log_updates_ = stats.updates;
+  log_env_steps_ = stats.env_steps;
+  last_log_ = now;
+}
+
+Status LearnerProcess::Run() {
+  const auto start = Clock::now();
+  last_heartbeat_ = last_log_ = start;
+  const LearnerStats initial = engine_->Stats();
+  log_updates_ = initial.updates;
+  log_env_steps_ = heartbeat_env_steps_ = initial.env_steps;
+  PublishHeartbeat(ProcessState::kStarting);
+  readers_stop_.store(false);
+  transitions_thread_ = std::thread(&LearnerProcess::TransitionsLoop, this);
+  episodes_thread_ = std::thread(&LearnerProcess::EpisodesLoop, this);
+  status_thread_ = std::thread(&LearnerProcess::StatusLoop, this);
+
+  Clock::time_point last_checkpoint_error{};
+  while (!stop_requested_.load() && !engine_->done()) {
+    if (engine_->WaitForPendingUpdate(milliseconds(5))) {
+      engine_->RunPendingUpdates(options_.max_updates_per_iteration);
+    }
+    MaybePublishWeights();
+    const auto now = Clock::now();
+    MaybePublishControl(now);
+    if (now - last_heartbeat_ >= options_.heartbeat_period) PublishHeartbeat(ProcessState::kRunning);
+    if (Status status = engine_->MaybeCheckpoint(); !status.ok()) {
+      if (now - last_checkpoint_error >= std::chrono::seconds(10)) {
+        spdlog::error("learner: checkpoint failed (the run goes on): {}", status.ToString());
+        last_checkpoint_error = now;
+      }
+    }
+    if (now - last_log_ >= options_.log_period) LogProgress("progress");
+  }
+  stopped_by_request_ = !engine_->done();
+  spdlog::info("learner: {}; stopping", stopped_by_request_ ? "stop requested" : "the run is complete");
+
+  // Tell every process to finish, and give the message a bounded time to arrive.
+  Control final_control = engine_->ControlState();
+  final_control.stop(true);
+  PublishControl(std::move(final_control));
+  PublishHeartbeat(ProcessState::kStopping);
+  if (!control_->WaitForAcknowledgments(options_.shutdown_timeout).ok()) {
+    spdlog::warn("learner: the final control state was not acknowledged by every reader within {} ms",
+                 options_.shutdown_timeout.count());
+  }
+  StopReaders();
+
+  Status result;
+  StatusOr<std::filesystem::path> checkpoint = engine_->WriteCheckpoint();
+  if (checkpoint.ok()) {
+    spdlog::info("learner: final checkpoint {}", checkpoint->string());
+  } else {
+    spdlog::error("learner: final checkpoint failed: {}", checkpoint.status().ToString());
+    result = checkpoint.status();
+  }
+  if (Status status = engine_->FlushMetrics(); !status.ok()) {
+    spdlog::error("learner: flushing metrics failed: {}", status.ToString());
+    if (result.ok()) result = status;
+  }
+  LogProgress("final");
+  spdlog::info("learner: ran {:.1f} s; {} batches and {} episode reports received, {} weights ack timeouts",
+               Seconds(Clock::now() - start), batches_received_.load(), episodes_received_.load(),
+               weights_ack_timeouts_);
+  return result;
+}
+
+LearnerProcessSummary LearnerProcess::Summary() const {
+  LearnerProcessSummary summary;
+  summary.stats = engine_->Stats();
+  summary.batches_received = batches_received_.load();
+  summary.episodes_received = episodes_received_.load();
+  summary.episodes_rejected = episodes_rejected_.load();
+  summary.heartbeats_received = heartbeats_received_.load();
+  summary.weights_ack_timeouts = weights_ack_timeouts_;
+  summary.control_published = control_published_;
+  summary.stopped_by_request = stopped_by_request_;
+  return summary;
+}
+
+}  // namespace rqf

@@ -1,0 +1,26 @@
+// The run id: the name every sample, weights version and checkpoint of one run carries, so that data of
+// another run (an old actor, a second run on the same domain) is recognised and rejected. A fresh run
+// draws a new one; a resumed run must keep it, so it is stored in the run directory.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <string_view>
+
+#include "common/status.h"
+
+namespace rqf {
+
+// File name of the run id inside a run directory (one line of text).
+inline constexpr std::string_view kRunIdFileName = "run_id";
+
+// A new id "<run_name>-<UTC yyyymmddThhmmss>-<8 hex digits of randomness>", unique across restarts.
+std::string NewRunId(std::string_view run_name);
+
+// The id stored in `run_dir`; kNotFound if there is none, kDataLoss if the file is empty or malformed.
+StatusOr<std::string> ReadRunId(const std::filesystem::path& run_dir);
+
+// Stores `run_id` in `run_dir` atomically. REQUIRES: `run_dir` exists.
+Status WriteRunId(const std::filesystem::path& run_dir, std::string_view run_id);
+
+}  // namespace rqf
