@@ -1,5 +1,7 @@
 #include "actor/actor_worker.h"
 
+#include "common/config/learning_specs.h"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -19,36 +21,7 @@ constexpr uint64_t kEnvStreamBase = 1000;
 constexpr uint64_t kActStreamBase = 2000;
 
 QFunctionalSpec SpecFromConfig(const config::RunConfig& config) {
-  QFunctionalSpec spec;
-  spec.observation_dim = kObsDim;
-  spec.hidden_sizes.assign(config.network().hidden_sizes().begin(), config.network().hidden_sizes().end());
-  spec.activation = config.network().activation() == config::RELU ? Activation::kRelu : Activation::kTanh;
-  switch (config.network().basis()) {
-    case config::LEGENDRE:
-      spec.basis.family = BasisFamily::kLegendre;
-      break;
-    case config::FOURIER:
-      spec.basis.family = BasisFamily::kFourier;
-      break;
-    default:
-      spec.basis.family = BasisFamily::kPolynomial;
-      break;
-  }
-  spec.basis.order = config.network().basis_order();
-  spec.basis.action_dim = kActionDim;
-  spec.basis.scale_by_inverse_norm = config.network().inverse_norm_scaling();
-  return spec;
-}
-
-MaximizerSpec MaximizerFromConfig(const config::RunConfig& config) {
-  MaximizerSpec spec;
-  if (config.action_maximizer().has_exact_quadratic()) {
-    spec.method = MaximizerMethod::kExactQuadratic;
-  } else {
-    spec.method = MaximizerMethod::kRandomSearch;
-    spec.num_samples = config.action_maximizer().random_search().num_samples();
-  }
-  return spec;
+  return QFunctionalSpecFromConfig(config, kObsDim, kActionDim);
 }
 
 AntEnvConfig EnvFromConfig(const config::RunConfig& config, uint64_t seed) {
@@ -130,7 +103,7 @@ StatusOr<std::unique_ptr<ActorWorker>> ActorWorker::Create(const config::RunConf
   const QFunctionalSpec spec = SpecFromConfig(config);
   if (const std::string error = spec.Validate(); !error.empty())
     return InvalidArgumentError("network: " + error);
-  const MaximizerSpec maximizer = MaximizerFromConfig(config);
+  const MaximizerSpec maximizer = MaximizerSpecFromConfig(config);
   if (const std::string error = maximizer.Validate(spec.basis); !error.empty()) {
     return InvalidArgumentError("action_maximizer: " + error);
   }

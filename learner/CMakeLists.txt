@@ -31,7 +31,7 @@ add_library(rqf_learner_engine STATIC
   round_statistics.cc
   sample_validator.cc
 )
-target_link_libraries(rqf_learner_engine PUBLIC rqf_learner_core rqf_learner_state rqf_config rqf_schemas rqf_idl
+target_link_libraries(rqf_learner_engine PUBLIC rqf_learner_core rqf_learner_state rqf_config rqf_config_specs rqf_schemas rqf_idl
                       rqf_atomic_file spdlog::spdlog)
 
 # rqf_learner_process: the DDS shell around the engine (learner/learner_process.h), kept apart from main so

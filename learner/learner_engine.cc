@@ -1,5 +1,7 @@
 #include "learner/learner_engine.h"
 
+#include "common/config/learning_specs.h"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -22,25 +24,7 @@ constexpr uint64_t kSampleStream = 2;
 constexpr uint64_t kUpdateStream = 3;
 
 QFunctionalSpec SpecFromConfig(const config::RunConfig& config, const ReplayShape& shape) {
-  QFunctionalSpec spec;
-  spec.observation_dim = shape.observation_dim;
-  spec.hidden_sizes.assign(config.network().hidden_sizes().begin(), config.network().hidden_sizes().end());
-  spec.activation = config.network().activation() == config::RELU ? Activation::kRelu : Activation::kTanh;
-  switch (config.network().basis()) {
-    case config::LEGENDRE:
-      spec.basis.family = BasisFamily::kLegendre;
-      break;
-    case config::FOURIER:
-      spec.basis.family = BasisFamily::kFourier;
-      break;
-    default:
-      spec.basis.family = BasisFamily::kPolynomial;
-      break;
-  }
-  spec.basis.order = config.network().basis_order();
-  spec.basis.action_dim = shape.action_dim;
-  spec.basis.scale_by_inverse_norm = config.network().inverse_norm_scaling();
-  return spec;
+  return QFunctionalSpecFromConfig(config, shape.observation_dim, shape.action_dim);
 }
 
 AdamOptions AdamFromConfig(const config::LearnerConfig& learner) {
@@ -56,12 +40,7 @@ UpdateOptions UpdateFromConfig(const config::RunConfig& config) {
   UpdateOptions update;
   update.gamma = config.learner().gamma();
   update.tau = config.learner().tau();
-  if (config.action_maximizer().has_exact_quadratic()) {
-    update.maximizer.method = MaximizerMethod::kExactQuadratic;
-  } else {
-    update.maximizer.method = MaximizerMethod::kRandomSearch;
-    update.maximizer.num_samples = config.action_maximizer().random_search().num_samples();
-  }
+  update.maximizer = MaximizerSpecFromConfig(config);
   return update;
 }
 

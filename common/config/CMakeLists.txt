@@ -14,3 +14,7 @@ add_library(rqf_config STATIC
   name_suggestion.cc
   text_format_errors.cc)
 target_link_libraries(rqf_config PUBLIC rqf_schemas rqf_atomic_file CLI11::CLI11)
+
+# The learning core's specs from a run config, shared by the learner and the actors.
+add_library(rqf_config_specs STATIC learning_specs.cc)
+target_link_libraries(rqf_config_specs PUBLIC rqf_schemas rqf_core)
