@@ -217,6 +217,19 @@ Status ActorWorker::OfferControl(const Control& control) {
   return Status::Ok();
 }
 
+void ActorWorker::OnNewLearner() {
+  {
+    std::lock_guard<std::mutex> lock(inbox_mu_);
+    // What waits in the inbox came from the old learner.
+    offered_version_ = 0;
+    pending_weights_.clear();
+    pending_control_.reset();
+    new_learner_ = true;
+    ++shared_stats_.learners_seen;
+  }
+  inbox_cv_.notify_all();
+}
+
 void ActorWorker::RequestWake() {
   {
     std::lock_guard<std::mutex> lock(inbox_mu_);
@@ -233,10 +246,30 @@ ActorWorkerStats ActorWorker::stats() const {
 void ActorWorker::TakeInbox() {
   std::optional<Control> control;
   std::vector<Params> weights;
+  bool new_learner = false;
   {
     std::lock_guard<std::mutex> lock(inbox_mu_);
     control.swap(pending_control_);
     weights.swap(pending_weights_);
+    std::swap(new_learner, new_learner_);
+  }
+  if (new_learner) {
+    rebase_credit_ = true;
+    replace_weights_ = true;
+    if (options_.role == ActorRole::kEval) {
+      // The new learner's versions may reuse numbers of the old one's: hold none of the old weights, and
+      // run its rounds (re-issued with the ids of its checkpoint) afresh.
+      weights_.clear();
+      eval_round_ = 0;
+      eval_round_finished_ = false;
+      for (EnvSlot& slot : slots_) slot.in_episode = false;
+    }
+    spdlog::info("actor {}: a new learner; weights versions and the insert credit start over",
+                 options_.actor_id);
+  }
+  if (!weights.empty() && replace_weights_) {
+    weights_.clear();
+    replace_weights_ = false;
   }
   for (Params& p : weights) {
     const uint64_t version = p.version();
@@ -258,6 +291,26 @@ void ActorWorker::TakeInbox() {
       malfunctions_ = in_force;
     }
     control_ = std::move(control);
+    if (rebase_credit_) {
+      uint64_t received = 0;
+      for (const InsertCredit& credit : control_->insert_credit()) {
+        if (credit.actor_id() == options_.actor_id) received = credit.env_steps_received();
+      }
+      // Steps recorded but not sent yet (partial batches, the outbox) still count; the others the new
+      // learner has, or has lost.
+      uint64_t unsent = 0;
+      for (const EnvSlot& slot : slots_) unsent += slot.batch.num_steps();
+      for (const OutItem& item : outbox_) {
+        if (const auto* batch = std::get_if<TransitionBatch>(&item)) unsent += batch->num_steps();
+      }
+      const uint64_t rebased = received + unsent;
+      if (rebased != credit_used_) {
+        spdlog::info("actor {}: {} env steps counted against the credit, rebased to {} for the new learner",
+                     options_.actor_id, credit_used_, rebased);
+      }
+      credit_used_ = rebased;
+      rebase_credit_ = false;
+    }
     if (control_->stop() && !stopped_) {
       stopped_ = true;
       spdlog::info("actor {}: the learner says stop", options_.actor_id);
@@ -306,6 +359,7 @@ TickOutcome ActorWorker::Tick() {
   merged.weights_rejected = shared_stats_.weights_rejected;
   merged.controls_rejected = shared_stats_.controls_rejected;
   merged.weights_version = shared_stats_.weights_version;
+  merged.learners_seen = shared_stats_.learners_seen;
   shared_stats_ = merged;
   return outcome;
 }
@@ -453,6 +507,7 @@ void ActorWorker::RecordTransition(int k, const StepResult& result, const JointO
   b.truncated().push_back(result.truncated);
   b.num_steps(b.num_steps() + 1);
   ++stats_.env_steps;
+  ++credit_used_;
   if (int(b.num_steps()) >= steps_per_batch_) QueueBatch(k);
 }
 
@@ -489,8 +544,7 @@ TickOutcome ActorWorker::TickTrain() {
     for (const InsertCredit& credit : control_->insert_credit()) {
       if (credit.actor_id() == options_.actor_id) allowed = credit.env_steps_allowed();
     }
-    available = allowed > uint64_t(stats_.env_steps)
-                    ? int64_t(std::min<uint64_t>(allowed - stats_.env_steps, num_envs))
+    available = allowed > credit_used_ ? int64_t(std::min<uint64_t>(allowed - credit_used_, num_envs))
                     : 0;
   }
   if (available <= 0) {
@@ -531,8 +585,8 @@ TickOutcome ActorWorker::TickEval() {
   if (!UsePolicyVersion(pinned)) {
     if (weights_.empty() || pinned > weights_.rbegin()->first) return TickOutcome::kWaitingForPinnedVersion;
     spdlog::warn(
-        "actor {}: eval round {} pins version {}, which this actor no longer holds (oldest {}); "
-        "the round is skipped",
+        "actor {}: eval round {} pins version {}, which this actor does not hold (oldest {}); it "
+        "leaves the round to the learner to issue again",
         options_.actor_id, eval_round_, pinned, weights_.begin()->first);
     eval_round_finished_ = true;
     ++stats_.eval_rounds_skipped;

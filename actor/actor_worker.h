@@ -26,6 +26,13 @@
 //     cumulative env_steps_allowed; when it has none left it sends its partial batches (so that the
 //     learner can run the updates that grant more) and pauses. Without a control state it does not act.
 //   - stop: once the control says stop, Tick sends nothing more and returns kStopped.
+//   - a new learner (OnNewLearner: the shell saw weights or control from another learner process, e.g.
+//     one resumed from a checkpoint after a crash): weights versions start over (the new learner's may
+//     be lower than the newest held), a train worker acts with its last weights until the new learner's
+//     arrive, an eval worker drops its weights and forgets the rounds it ran (the new learner issues
+//     them again); the worker's count of sent env steps is set to the new learner's count of received
+//     ones (InsertCredit.env_steps_received) at its first control state, since steps sent after the
+//     learner's checkpoint are lost to it.
 // A step on which MuJoCo diverged produces no transition and ends its episode (reported, truncated).
 //
 // Seeds: env k of actor a is seeded from Rng(run.seed).Derive(1000 + a) and k (VectorEnv's base + k rule);
@@ -110,6 +117,7 @@ struct ActorWorkerStats {
   int64_t weights_applied = 0;  // Params accepted
   int64_t weights_rejected = 0;
   int64_t controls_rejected = 0;
+  int64_t learners_seen = 0;     // OnNewLearner calls
   int64_t eval_rounds_run = 0;      // rounds whose share this worker finished
   int64_t eval_rounds_skipped = 0;  // rounds whose pinned version was already gone
   uint64_t weights_version = 0;     // newest version held
@@ -139,6 +147,8 @@ class ActorWorker {
            std::chrono::microseconds idle_wait = std::chrono::microseconds(2000));
   // Wakes a Run that waits (e.g. to notice `cancel`).
   void RequestWake();
+  // The learner process changed (see "a new learner" above). Call before offering its first sample.
+  void OnNewLearner();
 
   ActorWorkerStats stats() const;
   const ActorWorkerOptions& options() const { return options_; }
@@ -195,6 +205,7 @@ class ActorWorker {
   std::vector<Params> pending_weights_;
   uint64_t offered_version_ = 0;  // newest version accepted into the inbox
   bool wake_ = false;
+  bool new_learner_ = false;  // OnNewLearner since the last TakeInbox
   ActorWorkerStats shared_stats_;  // a copy of stats_ published for stats()
 
   // The acting thread's state.
@@ -204,6 +215,10 @@ class ActorWorker {
   std::vector<EnvSlot> slots_;
   std::deque<OutItem> outbox_;
   uint64_t next_sequence_ = 0;
+  // Train: env steps counted against the insert credit (recorded ones; rebased on a new learner).
+  uint64_t credit_used_ = 0;
+  bool rebase_credit_ = false;     // at the next control state (a new learner's)
+  bool replace_weights_ = false;   // the next weights replace those held (a new learner's)
   // Eval: the round being run and this worker's share of it.
   uint64_t eval_round_ = 0;
   int eval_quota_ = 0;

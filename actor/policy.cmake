@@ -10,3 +10,12 @@ target_link_libraries(rqf_actor_core PUBLIC rqf_env rqf_policy)
 # an ActorSink; no DDS entity (it uses the plain data classes generated from idl/*.idl).
 add_library(rqf_actor_worker ${CMAKE_CURRENT_LIST_DIR}/actor_worker.cc ${CMAKE_CURRENT_LIST_DIR}/actor_episode.cc)
 target_link_libraries(rqf_actor_worker PUBLIC rqf_env rqf_policy rqf_config_specs rqf_idl rqf_schemas spdlog::spdlog)
+
+# rqf_actor_process: the DDS shell around the worker (actor/actor_process.h), kept apart from main so that
+# it is testable; rqf-actor is the process.
+add_library(rqf_actor_process STATIC ${CMAKE_CURRENT_LIST_DIR}/actor_process.cc)
+target_link_libraries(rqf_actor_process PUBLIC rqf_actor_worker rqf_transport rqf_config spdlog::spdlog)
+
+add_executable(rqf-actor ${CMAKE_CURRENT_LIST_DIR}/actor_main.cc)
+target_link_libraries(rqf-actor PRIVATE rqf_actor_process rqf_transport_config rqf_config rqf_process
+                      CLI11::CLI11 Threads::Threads)

@@ -1,5 +1,5 @@
 include(${CMAKE_CURRENT_SOURCE_DIR}/learning.cmake OPTIONAL)
-foreach(dir transport config)
+foreach(dir transport config process)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()

@@ -37,12 +37,10 @@ target_link_libraries(rqf_learner_engine PUBLIC rqf_learner_core rqf_learner_sta
 # rqf_learner_process: the DDS shell around the engine (learner/learner_process.h), kept apart from main so
 # that it is testable; rqf-learner is the process.
 add_library(rqf_learner_process STATIC
-  heartbeat.cc
   learner_process.cc
   run_identity.cc
-  transport_options.cc
 )
-target_link_libraries(rqf_learner_process PUBLIC rqf_learner_engine rqf_transport rqf_atomic_file spdlog::spdlog)
+target_link_libraries(rqf_learner_process PUBLIC rqf_learner_engine rqf_transport rqf_transport_config rqf_atomic_file spdlog::spdlog)
 
 add_executable(rqf-learner learner_main.cc)
 target_link_libraries(rqf-learner PRIVATE rqf_learner_process rqf_config CLI11::CLI11 Threads::Threads)

@@ -67,6 +67,21 @@ void EvaluationRounds::Activate(uint64_t latest_version) {
                request.pinned_version);
 }
 
+std::optional<EvalRoundRequest> EvaluationRounds::Reissue(uint64_t latest_version) {
+  if (!active_ || latest_version == 0) return std::nullopt;
+  const uint64_t old_id = active_->round_id, old_version = active_->pinned_version;
+  active_->round_id = next_round_id_++;
+  active_->pinned_version = latest_version;
+  returns_.clear();
+  stable_ = 0;
+  total_length_ = 0;
+  trajectories_.clear();
+  ++reissued_rounds_;
+  spdlog::warn("learner: evaluation round {} (version {}) is issued again as round {} with weights version {}",
+               old_id, old_version, active_->round_id, latest_version);
+  return active_;
+}
+
 bool EvaluationRounds::final_test_pending() const {
   if (active_ && active_->final_test) return true;
   for (const EvalRoundRequest& queued : queue_) {

@@ -63,6 +63,11 @@ class EvaluationRounds {
   // while latest_version is 0 (no weights published yet).
   void Activate(uint64_t latest_version);
 
+  // Issues the active round again under a new round id, pinned to `latest_version`, dropping the episodes
+  // it has (for a round nobody can run: see evaluation.stalled_round_timeout_s). Returns the new request, or
+  // nullopt if no round is active or latest_version is 0.
+  std::optional<EvalRoundRequest> Reissue(uint64_t latest_version);
+
   const std::optional<EvalRoundRequest>& active() const { return active_; }
   bool idle() const { return !active_ && queue_.empty(); }
   // True iff a final test is active or queued.
@@ -77,6 +82,7 @@ class EvaluationRounds {
   int64_t final_tests_done() const { return final_tests_done_; }
   int64_t stale_episodes() const { return stale_episodes_; }
   int64_t coalesced_rounds() const { return coalesced_rounds_; }
+  int64_t reissued_rounds() const { return reissued_rounds_; }
 
   // For a resumed learner: rounds completed so far; the next periodic round is the next multiple of
   // every_episodes after global_episodes. An unfinished round is not resumed (it is requested anew when
@@ -102,6 +108,7 @@ class EvaluationRounds {
   int64_t final_tests_done_ = 0;
   int64_t stale_episodes_ = 0;
   int64_t coalesced_rounds_ = 0;
+  int64_t reissued_rounds_ = 0;
 };
 
 }  // namespace rqf

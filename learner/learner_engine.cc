@@ -217,6 +217,7 @@ bool LearnerEngine::OnEpisode(const EpisodeReport& report) {
     bool counted = false;
     auto result = eval_.AddEpisode(episode, &counted);
     if (!counted) return false;
+    round_progress_at_ = std::chrono::steady_clock::now();
     if (result) {
       spdlog::info(
           "learner: evaluation round {}{}: mean return {:.2f} +- {:.2f} (95% CI, t), stable {:.2f}, "
@@ -449,6 +450,7 @@ Control LearnerEngine::ControlState() const {
   for (const auto& [id, ledger] : actors) {
     InsertCredit wire;
     wire.actor_id(id);
+    wire.env_steps_received(uint64_t(ledger.env_steps_received));
     if (asynchronous && !frozen) {
       wire.env_steps_allowed(std::numeric_limits<uint64_t>::max());
     } else {
@@ -465,6 +467,27 @@ Control LearnerEngine::ControlState() const {
   control.eval_request(request);
   control.stop(done);
   return control;
+}
+
+bool LearnerEngine::ReissueStalledEvalRound(std::chrono::steady_clock::time_point now) {
+  std::lock_guard<std::mutex> lock(mu_);
+  const auto& active = eval_.active();
+  if (!active) {
+    watched_round_ = 0;
+    return false;
+  }
+  if (active->round_id != watched_round_) {
+    watched_round_ = active->round_id;
+    round_progress_at_ = now;
+    return false;
+  }
+  const auto timeout = std::chrono::duration<double>(config_.evaluation().stalled_round_timeout_s());
+  if (now - round_progress_at_ < timeout) return false;
+  const auto reissued = eval_.Reissue(published_version_);
+  if (!reissued) return false;
+  watched_round_ = reissued->round_id;
+  round_progress_at_ = now;
+  return true;
 }
 
 LearnerStats LearnerEngine::Stats() const {

@@ -131,6 +131,12 @@ class LearnerEngine {
   // The prediction networks now, tagged with the last published version (no new version).
   Params CurrentWeights() const;
 
+  // Issues the active evaluation round again (a new round id, pinned to the newest published weights) if it
+  // has received none of its episodes for evaluation.stalled_round_timeout_s up to `now`: its pinned
+  // version is gone from rqf/params and the eval actors that held it died or joined later. Returns whether
+  // it did. The shells call it from their main loops.
+  bool ReissueStalledEvalRound(std::chrono::steady_clock::time_point now);
+
   // The control state to broadcast now.
   Control ControlState() const;
   LearnerStats Stats() const;
@@ -202,6 +208,8 @@ class LearnerEngine {
   RelationalGraph update_graph_;  // the schedule's graph, or the identity for `sum`
   EvaluationRounds eval_;
   std::optional<EvalRoundResult> last_eval_;
+  uint64_t watched_round_ = 0;  // the active round ReissueStalledEvalRound watches, and its last episode
+  std::chrono::steady_clock::time_point round_progress_at_{};
   std::optional<LearnerMetrics> metrics_;
   int64_t global_episodes_ = 0;
   int64_t updates_base_ = 0;    // updates before a restore whose replay was not restored

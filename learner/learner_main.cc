@@ -34,7 +34,7 @@
 #include "learner/learner_engine.h"
 #include "learner/learner_process.h"
 #include "learner/run_identity.h"
-#include "learner/transport_options.h"
+#include "common/transport/participant_config.h"
 
 namespace {
 

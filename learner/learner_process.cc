@@ -202,6 +202,7 @@ void LearnerProcess::PublishHeartbeat(ProcessState state) {
   h.updates_per_s = stats.updates_per_second;
   const double dt = Seconds(now - last_heartbeat_);
   h.samples_per_s = dt > 0 ? double(stats.env_steps - heartbeat_env_steps_) / dt : 0.0;
+  h.env_steps_per_s = h.samples_per_s;  // the learner's env steps are those it inserts
   h.last_version_seen = stats.weights_version;
   h.timestamp_ns = RealtimeNowNs();
   heartbeat_env_steps_ = stats.env_steps;
@@ -263,6 +264,7 @@ Status LearnerProcess::Run() {
     }
     MaybePublishWeights();
     const auto now = Clock::now();
+    engine_->ReissueStalledEvalRound(now);
     MaybePublishControl(now);
     if (now - last_heartbeat_ >= options_.heartbeat_period) PublishHeartbeat(ProcessState::kRunning);
     if (Status status = engine_->MaybeCheckpoint(); !status.ok()) {

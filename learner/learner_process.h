@@ -28,7 +28,7 @@
 #include "common/transport/participant.h"
 #include "common/transport/reader.h"
 #include "common/transport/writer.h"
-#include "learner/heartbeat.h"
+#include "common/transport/heartbeat.h"
 #include "learner/learner_engine.h"
 
 namespace rqf {

@@ -252,6 +252,10 @@ void CheckEvaluationAndActors(Checker& check, const config::RunConfig& config) {
                                                      std::to_string(evaluation.trajectories_to_keep()));
   }
   check.IntAtLeast("evaluation.final_test_episodes", evaluation.final_test_episodes(), 0);
+  if (!(evaluation.stalled_round_timeout_s() > 0)) {
+    check.Add("evaluation.stalled_round_timeout_s",
+              "must be > 0, got " + std::to_string(evaluation.stalled_round_timeout_s()));
+  }
 
   const config::ActorsConfig& actors = config.actors();
   check.IntInRange("actors.num_train_actors", actors.num_train_actors(), 1, 1024);

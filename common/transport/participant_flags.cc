@@ -20,4 +20,12 @@ void AddParticipantFlags(CLI::App* app, ParticipantOptions* options) {
                   "IP:port of a Fast DDS discovery server to join (default $RQF_DISCOVERY_SERVER)");
 }
 
+void OverrideFromGivenFlags(const CLI::App& app, const ParticipantOptions& flags, ParticipantOptions* options) {
+  if (app.count("--dds-domain") > 0) options->domain_id = flags.domain_id;
+  if (app.count("--dds-prefix") > 0) options->topic_prefix = flags.topic_prefix;
+  if (app.count("--dds-profile") > 0) options->profile = flags.profile;
+  if (app.count("--dds-profiles-dir") > 0) options->profiles_dir = flags.profiles_dir;
+  if (app.count("--discovery-server") > 0) options->discovery_server = flags.discovery_server;
+}
+
 }  // namespace rqf::transport

@@ -18,4 +18,8 @@ namespace rqf::transport {
 // The values are checked by ParticipantOptions::Validate() when the participant is created.
 void AddParticipantFlags(CLI::App* app, ParticipantOptions* options);
 
+// Copies into *options each field of `flags` (filled by AddParticipantFlags on `app`) whose flag was given on
+// the command line, so that a flag overrides the config's transport section and an absent one does not.
+void OverrideFromGivenFlags(const CLI::App& app, const ParticipantOptions& flags, ParticipantOptions* options);
+
 }  // namespace rqf::transport

@@ -151,6 +151,10 @@ StatusOr<InProcessResult> RunInProcess(const config::RunConfig& config, const In
     if (ran == 0) engine->WaitForPendingUpdate(std::chrono::milliseconds(1));
     if (auto params = engine->MaybeWeights()) offer_weights(*params);
     const auto after = std::chrono::steady_clock::now();
+    if (engine->ReissueStalledEvalRound(after)) {
+      control = engine->ControlState();
+      offer_control(control);
+    }
     if (ran > 0 || after - last_control >= options.control_every) {
       control = engine->ControlState();
       offer_control(control);

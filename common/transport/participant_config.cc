@@ -1,4 +1,4 @@
-#include "learner/transport_options.h"
+#include "common/transport/participant_config.h"
 
 namespace rqf {
 

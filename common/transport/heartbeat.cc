@@ -1,6 +1,6 @@
-// The one learner file that includes the wire type rqf::Status (see heartbeat.h): it must not include
-// common/status.h, directly or through another header.
-#include "learner/heartbeat.h"
+// Includes the generated wire type rqf::ProcessHeartbeat (see heartbeat.h), so that the headers of the learner
+// and the actor need not.
+#include "common/transport/heartbeat.h"
 
 #include <unistd.h>
 

@@ -1,7 +1,7 @@
 // Heartbeats on rqf/status, behind a header that does not name the wire type.
 //
 // Why a wrapper: it keeps the generated wire type (rqf::ProcessHeartbeat from idl/status.idl) and its
-// Fast DDS support out of the learner's headers; heartbeat.cc is the one learner file that includes it.
+// Fast DDS support out of the learner's and the actor's headers; heartbeat.cc is the one file that includes it.
 #pragma once
 
 #include <chrono>
@@ -31,7 +31,7 @@ enum class ProcessState : uint8_t {
   kStopping = 4
 };
 
-// One rqf::Status sample, field for field.
+// One rqf::ProcessHeartbeat sample, field for field.
 struct Heartbeat {
   std::string run_id;
   uint8_t process_kind = 0;  // ProcessKind, as sent (a reader may see unknown values)

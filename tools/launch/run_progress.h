@@ -1,0 +1,58 @@
+// RunProgress: what the launcher knows of a run while it runs -- the learner's control state and
+// heartbeat (from DDS) and the last evaluation round (from <run dir>/eval.csv) -- and the progress line it
+// shows: episodes, env steps/s, updates/s, the last eval reward, ETA.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+
+namespace rqf {
+
+struct ProgressSnapshot {
+  int64_t global_episodes = 0;     // training episodes the learner has counted
+  int64_t total_episodes = 0;      // total_training_episodes of the config
+  int64_t global_env_steps = 0;
+  int phase = 0;                   // idl/control.idl kPhase*
+  double epsilon = 0;
+  double env_steps_per_s = 0;      // the learner's insert rate (its heartbeat)
+  double updates_per_s = 0;
+  std::optional<double> last_eval_mean;  // the newest eval.csv row's mean_return, ci95
+  std::optional<double> last_eval_ci95;
+  int64_t last_eval_round = 0;
+  int live_actors = 0;             // actor processes running now
+  int actor_restarts = 0;
+  int learner_restarts = 0;
+  double seconds = 0;              // since the launch
+};
+
+// Estimates the time left from the episode rate since the first episode was seen (the warm-up and
+// process start are not part of the rate). Returns nullopt until there is a rate.
+class EtaEstimator {
+ public:
+  void Observe(int64_t episodes, double seconds);
+  std::optional<double> SecondsLeft(int64_t total_episodes) const;
+
+ private:
+  std::optional<std::pair<int64_t, double>> first_;  // (episodes, seconds) at the first episode seen
+  std::pair<int64_t, double> last_{0, 0};
+};
+
+// "episodes 40/80 (50%) | 2,310 env steps/s | 194 updates/s | eval -239.2 ± 59.8 (round 2) | 3 actors |
+//  ETA 0:00:03"
+std::string FormatProgress(const ProgressSnapshot& snapshot, std::optional<double> eta_seconds);
+
+// "1:02:03" (hours not padded), "-" for nullopt.
+std::string FormatDuration(std::optional<double> seconds);
+
+// The newest row of an eval.csv (round, mean_return, ci95); nullopt if the file has no complete row yet.
+struct EvalRow {
+  int64_t round = 0;
+  double mean_return = 0;
+  double ci95 = 0;
+};
+std::optional<EvalRow> ReadLastEvalRow(const std::filesystem::path& eval_csv);
+
+}  // namespace rqf
