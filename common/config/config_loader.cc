@@ -3,6 +3,7 @@
 #include <cerrno>
 #include <cstring>
 #include <fstream>
+#include <optional>
 #include <sstream>
 #include <system_error>
 
@@ -39,9 +40,48 @@ bool PathWithin(const std::string& inner, const std::string& outer) {
                             inner[outer.size()] == '.');
 }
 
+// Fills *locations from the parser's tree for `message` (whose fields the tree describes), with paths
+// under `prefix`.
+void CollectLocations(const google::protobuf::Message& message, const google::protobuf::TextFormat::ParseInfoTree& tree,
+                      const std::string& prefix, ConfigLocations* locations) {
+  const google::protobuf::Reflection* reflection = message.GetReflection();
+  std::vector<const google::protobuf::FieldDescriptor*> fields;
+  reflection->ListFields(message, &fields);
+  for (const google::protobuf::FieldDescriptor* field : fields) {
+    const int count = field->is_repeated() ? reflection->FieldSize(message, field) : 1;
+    for (int i = 0; i < count; ++i) {
+      const int index = field->is_repeated() ? i : -1;
+      const google::protobuf::TextFormat::ParseLocation at = tree.GetLocation(field, index);
+      std::string path = prefix + field->name();
+      // A repeated scalar written as [a, b] has one location for the list: name the field itself too.
+      if (field->is_repeated() && at.line >= 0) locations->emplace(path, std::make_pair(at.line + 1, at.column + 1));
+      if (field->is_repeated()) path += "[" + std::to_string(i) + "]";
+      if (at.line >= 0) locations->emplace(path, std::make_pair(at.line + 1, at.column + 1));
+      if (field->cpp_type() != google::protobuf::FieldDescriptor::CPPTYPE_MESSAGE) continue;
+      const google::protobuf::TextFormat::ParseInfoTree* nested = tree.GetTreeForNested(field, index);
+      if (nested == nullptr) continue;
+      const google::protobuf::Message& child = field->is_repeated() ? reflection->GetRepeatedMessage(message, field, i)
+                                                                      : reflection->GetMessage(message, field);
+      CollectLocations(child, *nested, path + ".", locations);
+    }
+  }
+}
+
+// The location of `field` or of the innermost enclosing path the file sets ("a.b[1].c" -> "a.b[1]" -> "a").
+std::optional<std::pair<int, int>> LocationOf(const ConfigLocations& locations, std::string field) {
+  while (!field.empty()) {
+    if (auto it = locations.find(field); it != locations.end()) return it->second;
+    const size_t cut = field.find_last_of(".[");
+    if (cut == std::string::npos) break;
+    field.resize(cut);
+  }
+  return std::nullopt;
+}
+
 }  // namespace
 
-StatusOr<config::RunConfig> ParseRunConfig(std::string_view text, std::string_view source_name) {
+StatusOr<config::RunConfig> ParseRunConfig(std::string_view text, std::string_view source_name,
+                                           ConfigLocations* locations) {
   config::RunConfig config;
   TextFormatErrorCollector errors(std::string(source_name), text, config::RunConfig::descriptor());
   google::protobuf::TextFormat::Parser parser;
@@ -49,16 +89,19 @@ StatusOr<config::RunConfig> ParseRunConfig(std::string_view text, std::string_vi
   // Unknown fields and field numbers are rejected (the parser's defaults, stated here on purpose).
   parser.AllowUnknownField(false);
   parser.AllowFieldNumber(false);
+  google::protobuf::TextFormat::ParseInfoTree tree;
+  if (locations != nullptr) parser.WriteLocationsTo(&tree);
   const bool parsed = parser.ParseFromString(std::string(text), &config);
   if (!parsed || errors.has_errors()) {
     std::string report = errors.Report();
     if (report.empty()) report = std::string(source_name) + ": error: not a valid rqf.config.RunConfig";
     return InvalidArgumentError(std::move(report));
   }
+  if (locations != nullptr) CollectLocations(config, tree, "", locations);
   return config;
 }
 
-StatusOr<config::RunConfig> ReadRunConfigFile(const std::filesystem::path& path) {
+StatusOr<config::RunConfig> ReadRunConfigFile(const std::filesystem::path& path, ConfigLocations* locations) {
   std::error_code error;
   if (!std::filesystem::exists(path, error)) {
     return NotFoundError("config file '" + path.string() + "' does not exist");
@@ -71,12 +114,13 @@ StatusOr<config::RunConfig> ReadRunConfigFile(const std::filesystem::path& path)
   std::ostringstream contents;
   contents << input.rdbuf();
   if (input.bad()) return IoError("cannot read config file '" + path.string() + "'");
-  return ParseRunConfig(contents.str(), path.string());
+  return ParseRunConfig(contents.str(), path.string(), locations);
 }
 
 StatusOr<config::RunConfig> LoadRunConfig(const std::filesystem::path& path,
                                           const std::vector<std::string>& overrides) {
-  RQF_ASSIGN_OR_RETURN(config::RunConfig config, ReadRunConfigFile(path));
+  ConfigLocations locations;
+  RQF_ASSIGN_OR_RETURN(config::RunConfig config, ReadRunConfigFile(path, &locations));
   RQF_RETURN_IF_ERROR(ApplyConfigOverrides(overrides, &config));
   ResolveDefaults(&config);
   const std::vector<ConfigIssue> issues = FindConfigIssues(config);
@@ -85,6 +129,9 @@ StatusOr<config::RunConfig> LoadRunConfig(const std::filesystem::path& path,
   for (const ConfigIssue& issue : issues) {
     // Name where the bad value came from: the last override that touched the field, else the file.
     std::string source = path.string();
+    if (const auto at = LocationOf(locations, issue.field)) {
+      source += ":" + std::to_string(at->first) + ":" + std::to_string(at->second);
+    }
     const std::string field = WithoutIndices(issue.field);
     for (const std::string& assignment : overrides) {
       const std::string overridden = OverrideFieldPath(assignment);

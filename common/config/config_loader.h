@@ -7,7 +7,9 @@
 #pragma once
 
 #include <filesystem>
+#include <map>
 #include <string>
+#include <utility>
 #include <string_view>
 #include <vector>
 
@@ -22,14 +24,21 @@ inline constexpr std::string_view kResolvedConfigFileName = "config.textproto";
 // Parses text-format `text`; errors are kInvalidArgument with one paragraph per parse error, each
 // "<source_name>:<line>:<col>: error: field '<path>': <message>" plus the source line and a caret.
 // Nothing is resolved or validated.
-StatusOr<config::RunConfig> ParseRunConfig(std::string_view text, std::string_view source_name);
+// Where each field set in a text-format file was written: field path with indices (as ConfigIssue names it,
+// e.g. "learner.batch_size", "schedule.event[0].at_episode") -> (line, column), both 1-based.
+using ConfigLocations = std::map<std::string, std::pair<int, int>>;
+
+StatusOr<config::RunConfig> ParseRunConfig(std::string_view text, std::string_view source_name,
+                                           ConfigLocations* locations = nullptr);
 
 // Reads and parses the file at `path` (named as given in errors). kNotFound if it does not exist,
 // kIoError if it cannot be read, kInvalidArgument for parse errors.
-StatusOr<config::RunConfig> ReadRunConfigFile(const std::filesystem::path& path);
+StatusOr<config::RunConfig> ReadRunConfigFile(const std::filesystem::path& path,
+                                              ConfigLocations* locations = nullptr);
 
 // ReadRunConfigFile, then each override in order (see config_override.h), ResolveDefaults and
-// ValidateRunConfig. A validation error names the file, or the override when the field was overridden.
+// ValidateRunConfig. A validation error names the file with the line and column of the field (or of the
+// innermost message around it that the file sets), or the override when the field was overridden.
 StatusOr<config::RunConfig> LoadRunConfig(const std::filesystem::path& path,
                                           const std::vector<std::string>& overrides = {});
 

@@ -223,7 +223,15 @@ Status Launcher::Run() {
   };
   for (int i = 0; i < config_.actors().num_train_actors(); ++i) add_actor(true, i);
   for (int i = 0; i < config_.actors().num_eval_actors(); ++i) add_actor(false, i);
-  for (Child& a : actors_) RQF_RETURN_IF_ERROR(StartChild(a));
+  // Eval actors first: an eval round pins the weights version of its request, and an eval actor that
+  // joins after that version was replaced on rqf/params cannot run it (the learner then issues it again,
+  // after evaluation.stalled_round_timeout_s).
+  for (Child& a : actors_) {
+    if (a.name.rfind("eval-", 0) == 0) RQF_RETURN_IF_ERROR(StartChild(a));
+  }
+  for (Child& a : actors_) {
+    if (a.name.rfind("train-", 0) == 0) RQF_RETURN_IF_ERROR(StartChild(a));
+  }
   monitor_ = Monitor::Create(monitor_dds_);
   if (!monitor_) spdlog::warn("rqf-launch: cannot watch the run over DDS; the progress line shows less");
 
