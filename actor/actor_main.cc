@@ -70,6 +70,10 @@ void PrintFinalLine(const rqf::ActorProcessSummary& s, const std::string& role) 
       .Add("learners_seen", s.learners_seen)
       .Add("writes_refused", s.writes_refused)
       .Add("foreign_samples", s.foreign_samples)
+      .Add("weights_latency_samples", s.weights_latency_samples)
+      .Add("weights_latency_ms_p50", s.weights_latency_ms_p50)
+      .Add("weights_latency_ms_p99", s.weights_latency_ms_p99)
+      .Add("weights_latency_ms_max", s.weights_latency_ms_max)
       .Print();
 }
 

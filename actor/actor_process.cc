@@ -2,6 +2,9 @@
 
 #include <unistd.h>
 
+#include <algorithm>
+#include <cmath>
+
 #include <spdlog/spdlog.h>
 
 #include "common/config/config_hash.h"
@@ -21,6 +24,17 @@ using Clock = std::chrono::steady_clock;
 // its hex, so its first 24 characters name the writer's participant, the same for the learner's control
 // and params writers.
 std::string ParticipantOf(const std::string& writer_id) { return writer_id.substr(0, 24); }
+
+constexpr size_t kMaxLatencySamples = 1 << 20;
+
+// The q-quantile (0..1) of `values` by the nearest rank; 0 for none.
+double Quantile(std::vector<double> values, double q) {
+  if (values.empty()) return 0;
+  const size_t rank = size_t(std::ceil(q * double(values.size())));
+  const size_t index = rank == 0 ? 0 : rank - 1;
+  std::nth_element(values.begin(), values.begin() + long(index), values.end());
+  return values[index];
+}
 
 double PerSecond(int64_t count, Clock::duration elapsed) {
   const double seconds = std::chrono::duration<double>(elapsed).count();
@@ -185,7 +199,10 @@ void ActorProcess::ParamsLoop() {
     for (size_t i = 0; i < params.size(); ++i) {
       if (IsForeignLocked(params[i].run_id())) continue;
       NoteLearnerLocked(metas[i].writer_id);
-      (void)worker_->OfferWeights(params[i]);
+      if (worker_->OfferWeights(params[i]).ok() && metas[i].source_timestamp_ns > 0 &&
+          weights_latency_ms_.size() < kMaxLatencySamples) {
+        weights_latency_ms_.push_back(double(RealtimeNowNs() - metas[i].source_timestamp_ns) * 1e-6);
+      }
     }
   }
 }
@@ -303,6 +320,10 @@ ActorProcessSummary ActorProcess::Summary() const {
   if (worker_) summary.worker = worker_->stats();
   summary.learners_seen = learners_seen_;
   summary.foreign_samples = foreign_samples_;
+  summary.weights_latency_samples = int64_t(weights_latency_ms_.size());
+  summary.weights_latency_ms_p50 = Quantile(weights_latency_ms_, 0.50);
+  summary.weights_latency_ms_p99 = Quantile(weights_latency_ms_, 0.99);
+  summary.weights_latency_ms_max = Quantile(weights_latency_ms_, 1.0);
   summary.writes_refused = sink_->refused();
   summary.stopped_by_request = stopped_by_request_.load();
   return summary;

@@ -29,6 +29,7 @@
 #include <optional>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "actor/actor_worker.h"
 #include "common/status.h"
@@ -63,6 +64,12 @@ struct ActorProcessSummary {
   int64_t learners_seen = 0;      // learner processes heard (1 unless the learner restarted)
   int64_t writes_refused = 0;     // samples refused for want of a matched reader or by a full history
   int64_t foreign_samples = 0;    // control or params of another run on the same topics, ignored
+  // Weights latency: from the learner's write of a Params (its DDS source timestamp) to its arrival in
+  // this actor's inbox, in milliseconds, over the Params accepted (same host: one clock).
+  int64_t weights_latency_samples = 0;
+  double weights_latency_ms_p50 = 0;
+  double weights_latency_ms_p99 = 0;
+  double weights_latency_ms_max = 0;
   bool stopped_by_request = false;  // a signal, not the learner's stop
 };
 
@@ -125,6 +132,7 @@ class ActorProcess {
   std::string learner_participant_;
   int64_t learners_seen_ = 0;
   int64_t foreign_samples_ = 0;  // control or params of another run, ignored
+  std::vector<double> weights_latency_ms_;  // one per accepted Params (a run publishes thousands at most)
   std::string run_id_;
   std::atomic<bool> stopped_by_request_{false};
 };

@@ -199,8 +199,10 @@ void LearnerProcess::PublishHeartbeat(ProcessState state) {
   h.host = host_;
   h.pid = int32_t(getpid());
   h.state = uint8_t(state);
-  h.updates_per_s = stats.updates_per_second;
   const double dt = Seconds(now - last_heartbeat_);
+  // Rates over the last heartbeat period (what a progress line wants), not since the start.
+  h.updates_per_s = dt > 0 ? double(stats.updates - heartbeat_updates_) / dt : 0.0;
+  heartbeat_updates_ = stats.updates;
   h.samples_per_s = dt > 0 ? double(stats.env_steps - heartbeat_env_steps_) / dt : 0.0;
   h.env_steps_per_s = h.samples_per_s;  // the learner's env steps are those it inserts
   h.last_version_seen = stats.weights_version;
@@ -251,6 +253,7 @@ Status LearnerProcess::Run() {
   const LearnerStats initial = engine_->Stats();
   log_updates_ = initial.updates;
   log_env_steps_ = heartbeat_env_steps_ = initial.env_steps;
+  heartbeat_updates_ = initial.updates;
   PublishHeartbeat(ProcessState::kStarting);
   readers_stop_.store(false);
   transitions_thread_ = std::thread(&LearnerProcess::TransitionsLoop, this);

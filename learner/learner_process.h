@@ -126,7 +126,7 @@ class LearnerProcess {
   bool control_sent_ = false;
   std::chrono::steady_clock::time_point control_sent_at_;
   std::chrono::steady_clock::time_point last_heartbeat_, last_log_;
-  int64_t log_updates_ = 0, log_env_steps_ = 0, heartbeat_env_steps_ = 0;
+  int64_t log_updates_ = 0, log_env_steps_ = 0, heartbeat_env_steps_ = 0, heartbeat_updates_ = 0;
 
   // Processes of this run heard on rqf/status: (process kind, id) -> (pid, when last heard), for the
   // join / restart log lines and the count of live actors.

@@ -23,6 +23,7 @@
 
 #include "common/blas_threads.h"
 #include "common/td_update.h"
+#include "tools/bench/blas_kernel.h"
 #include "tools/bench/flop_peak.h"
 
 namespace rqf {
@@ -136,29 +137,6 @@ std::string JsonField(const std::string& json, const std::string& key) {
   return m[2].matched ? m[2].str() : m[1].str();
 }
 
-// OpenBLAS picks its kernel when the library loads, from OPENBLAS_CORETYPE or, unset, from the CPU. Some
-// machines set OPENBLAS_CORETYPE to an older kernel in their environment (because old OpenBLAS builds
-// computed wrongly with newer ones); `--blas-kernel auto` re-executes the benchmark once with the variable
-// removed, so that OpenBLAS detects the CPU, and then checks that the kernel multiplies correctly.
-bool ReexecForBlasKernel(const Options& o, char** argv) {
-#ifdef RQF_HAVE_OPENBLAS
-  if (getenv("RQF_BENCH_BLAS_REEXEC")) return false;
-  if (o.blas_kernel == "inherit") return false;
-  const char* current = getenv("OPENBLAS_CORETYPE");
-  if (o.blas_kernel == "auto") {
-    if (!current) return false;
-    unsetenv("OPENBLAS_CORETYPE");
-  } else {
-    if (current && o.blas_kernel == current) return false;
-    setenv("OPENBLAS_CORETYPE", o.blas_kernel.c_str(), 1);
-  }
-  setenv("RQF_BENCH_BLAS_REEXEC", current ? current : "", 1);
-  execv("/proc/self/exe", argv);
-  fmt::print(stderr, "rqf-bench-learner: could not re-execute itself to select the BLAS kernel\n");
-#endif
-  return false;
-}
-
 // Largest error of a (256 x 256) x (256 x 128) product through Eigen (and so the BLAS) against the same
 // product summed in double precision, relative to the inputs' scale.
 double ProductError() {
@@ -201,7 +179,7 @@ int Main(int argc, char** argv) {
     return app.exit(e) == 0 ? 0 : 2;
   }
 
-  ReexecForBlasKernel(o, argv);
+  ReexecForBlasKernel(o.blas_kernel, "rqf-bench-learner", argv);
   UseSingleThreadedBlas();
   const std::string blas = BlasDescription();
   const double product_error = ProductError();

@@ -276,6 +276,7 @@ Status Launcher::Run() {
     snapshot.actor_restarts = summary_.actor_restarts;
     snapshot.learner_restarts = summary_.learner_restarts;
     eta_.Observe(snapshot.global_episodes, snapshot.seconds);
+    if (options_.on_progress) options_.on_progress(snapshot);
     if (now - last_progress_ >= options_.progress_period) {
       if (auto row = ReadLastEvalRow(run_dir_ / "eval.csv")) {
         snapshot.last_eval_mean = row->mean_return;

@@ -21,6 +21,7 @@
 #include <atomic>
 #include <chrono>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -53,6 +54,8 @@ struct LauncherOptions {
   std::chrono::milliseconds progress_period{2000};
   bool progress_in_place = false;  // rewrite the line with \r (a terminal)
   bool show_progress = true;
+  // Called on the launcher's thread after every supervision pass (~10 per second), e.g. by a benchmark.
+  std::function<void(const ProgressSnapshot&)> on_progress;
 };
 
 // What happened, for the final JSON line and for tests.
