@@ -336,6 +336,55 @@ TEST(ActorWorkerTest, EvalRoundUsesThePinnedVersionAndReportsTrajectories) {
   }
 }
 
+// A learner resumed from a checkpoint knows only the env steps of its checkpoint and publishes versions
+// from the checkpoint's on: the worker counts its credit from what the new learner has received, and
+// accepts the new learner's (lower) versions.
+TEST(ActorWorkerTest, FollowsANewLearnerWithItsCreditCountAndItsLowerWeightsVersions) {
+  RecordingSink sink;
+  auto worker = MakeWorker(TestConfig(), &sink);
+  ASSERT_TRUE(worker->OfferWeights(MakeParams(7, 11)).ok());
+  ASSERT_TRUE(worker->OfferControl(MakeControl(60)).ok());
+  TickUntil(*worker, [&] { return worker->stats().credit_pauses >= 1; });
+  ASSERT_EQ(sink.steps(), 60);
+
+  // The old learner's lower version is refused...
+  EXPECT_FALSE(worker->OfferWeights(MakeParams(5, 12)).ok());
+  // ... the new learner's is not. It has 40 of the 60 env steps, and grants 30 more: 70 allowed.
+  worker->OnNewLearner();
+  ASSERT_TRUE(worker->OfferWeights(MakeParams(5, 12)).ok());
+  Control control = MakeControl(70);
+  control.insert_credit()[0].env_steps_received(40);
+  ASSERT_TRUE(worker->OfferControl(control).ok());
+  const int64_t pauses = worker->stats().credit_pauses;
+  TickUntil(*worker, [&] { return worker->stats().credit_pauses > pauses; });
+  EXPECT_EQ(sink.steps(), 60 + 30) << "the credit counted from the new learner's 40, not the 60 sent";
+  EXPECT_EQ(worker->stats().acting_version, 5u);
+  EXPECT_EQ(worker->stats().learners_seen, 1);
+  EXPECT_EQ(sink.batches.back().policy_version(), 5u);
+}
+
+TEST(ActorWorkerTest, EvalWorkerRunsARoundIdAgainForANewLearner) {
+  RecordingSink sink;
+  auto worker = MakeWorker(TestConfig(), &sink, ActorRole::kEval, /*actor_id=*/1);
+  ASSERT_TRUE(worker->OfferWeights(MakeParams(4, 11)).ok());
+  Control control = MakeControl(0);
+  control.eval_request().round_id(2);
+  control.eval_request().pinned_version(4);
+  control.eval_request().episodes(3);
+  ASSERT_TRUE(worker->OfferControl(control).ok());
+  TickUntil(*worker, [&] { return worker->stats().eval_rounds_run >= 1; });
+  ASSERT_EQ(sink.reports.size(), 3u);
+
+  // The resumed learner issues round 2 again, pinned to its own version 4 (other weights than the old 4).
+  worker->OnNewLearner();
+  ASSERT_TRUE(worker->OfferControl(control).ok());
+  for (int i = 0; i < 5; ++i) EXPECT_EQ(worker->Tick(), TickOutcome::kWaitingForWeights) << "old weights dropped";
+  ASSERT_TRUE(worker->OfferWeights(MakeParams(4, 99)).ok());
+  TickUntil(*worker, [&] { return worker->stats().eval_rounds_run >= 2; });
+  ASSERT_EQ(sink.reports.size(), 6u);
+  for (size_t i = 3; i < 6; ++i) EXPECT_EQ(sink.reports[i].eval_round_id(), 2u);
+}
+
 TEST(ActorWorkerTest, EvalWorkersSplitARoundsEpisodes) {
   const config::RunConfig config = TestConfig("actors { num_eval_actors: 2 }");
   RecordingSink sink0, sink1;

@@ -144,5 +144,32 @@ TEST(EvaluationRoundsTest, WaitsForTheFirstWeightsBeforeRequesting) {
   EXPECT_TRUE(rounds.active());
 }
 
+TEST(EvaluationRoundsTest, AReissuedRoundHasANewIdTheNewestVersionAndDropsItsEpisodes) {
+  EvaluationRounds rounds(/*every_episodes=*/100, /*episodes_per_round=*/2, /*trajectories_to_keep=*/1,
+                          /*final_test_episodes=*/0);
+  EXPECT_FALSE(rounds.Reissue(9)) << "no round is active";
+  rounds.OnTrainingEpisodes(100);
+  rounds.Activate(7);
+  const EvalRoundRequest first = *rounds.active();
+  EXPECT_FALSE(rounds.AddEpisode(Episode(first, 1.0, false)));  // one of its two episodes
+
+  const auto reissued = rounds.Reissue(9);
+  ASSERT_TRUE(reissued);
+  EXPECT_EQ(reissued->round_id, first.round_id + 1);
+  EXPECT_EQ(reissued->pinned_version, 9u);
+  EXPECT_EQ(reissued->global_episode, first.global_episode);
+  EXPECT_EQ(rounds.reissued_rounds(), 1);
+  // An episode of the first issue is stale now; the round needs two episodes of the new one.
+  bool counted = true;
+  EXPECT_FALSE(rounds.AddEpisode(Episode(first, 5.0, false), &counted));
+  EXPECT_FALSE(counted);
+  EXPECT_FALSE(rounds.AddEpisode(Episode(*reissued, 2.0, false)));
+  const auto result = rounds.AddEpisode(Episode(*reissued, 4.0, true));
+  ASSERT_TRUE(result);
+  EXPECT_EQ(result->episodes, 2);
+  EXPECT_DOUBLE_EQ(result->mean_return, 3.0);
+  EXPECT_DOUBLE_EQ(result->stable_fraction, 0.5);
+}
+
 }  // namespace
 }  // namespace rqf
