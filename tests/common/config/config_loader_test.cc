@@ -173,14 +173,41 @@ TEST(ConfigLoaderTest, LoadResolvesDefaultsAndAppliesOverridesInOrder) {
   EXPECT_EQ(config->learner().tau(), 0.01);
 }
 
-TEST(ConfigLoaderTest, ValidationErrorNamesTheFileWhenTheValueCameFromIt) {
+TEST(ConfigLoaderTest, ValidationErrorNamesTheFileLineAndColumnWhenTheValueCameFromIt) {
   TempDir dir;
   const auto path = dir.Write("x.textproto", "learner { tau: 2 }\n");
   auto config = LoadRunConfig(path);
   ASSERT_FALSE(config.ok());
   EXPECT_EQ(config.status().code(), StatusCode::kInvalidArgument);
   EXPECT_THAT(config.status().message(),
-              HasSubstr("learner.tau must be in (0, 1], got 2 (" + path.string() + ")"));
+              HasSubstr("learner.tau must be in (0, 1], got 2 (" + path.string() + ":1:11)"));
+}
+
+TEST(ConfigLoaderTest, ValidationErrorOfARepeatedMessageNamesTheLineOfItsElement) {
+  TempDir dir;
+  const auto path = dir.Write("x.textproto",
+                              "total_training_episodes: 100\n"
+                              "schedule {\n"
+                              "  event { at_episode: 50 graph { preset: IDENTITY } }\n"
+                              "  event {\n"
+                              "    at_episode: 20\n"
+                              "    graph { preset: IDENTITY }\n"
+                              "  }\n"
+                              "}\n");
+  auto config = LoadRunConfig(path);
+  ASSERT_FALSE(config.ok());
+  EXPECT_THAT(config.status().message(), HasSubstr("schedule.event[1].at_episode"));
+  EXPECT_THAT(config.status().message(), HasSubstr("(" + path.string() + ":5:5)"));
+}
+
+TEST(ConfigLoaderTest, ValidationErrorOfAFieldTheFileLeftOutNamesItsEnclosingMessage) {
+  TempDir dir;
+  // An event needs at_episode (it has no default): the event's own line is named.
+  const auto path = dir.Write("x.textproto", "schedule {\n  event { graph { preset: IDENTITY } }\n}\n");
+  auto config = LoadRunConfig(path);
+  ASSERT_FALSE(config.ok());
+  EXPECT_THAT(config.status().message(), HasSubstr("schedule.event[0].at_episode"));
+  EXPECT_THAT(config.status().message(), HasSubstr("(" + path.string() + ":2:3)"));
 }
 
 TEST(ConfigLoaderTest, ValidationErrorNamesTheOverrideWhenTheValueCameFromIt) {
