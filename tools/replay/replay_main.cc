@@ -1,0 +1,286 @@
+// rqf-replay: plays a recording (rqf-record) back, so that a learner can be fed without actors.
+//
+//   --mode offline  feeds a LearnerEngine of the recording's config and run id directly from the file
+//                   (tools/replay/offline_replay.h) and prints the hash of its final weights;
+//   --mode dds      publishes the recorded transition batches and episode reports on the run's topics
+//                   (the config's transport section, overridden by --dds-*), either keeping the recorded
+//                   gaps (--pace original) or as fast as the learner takes them (--pace fast: the topics'
+//                   back-pressure paces the writes). Control records are the learner's output and are not
+//                   republished. A learner started afresh has a new run id: --retarget-run takes it from
+//                   the learner's rqf/control and puts it into the samples that carried the recorded run's
+//                   id (samples of other runs stay foreign, so the learner rejects them as it did).
+//
+// Exit codes: 0 replayed; 2 usage error, missing or foreign file; 1 corrupt recording or runtime failure.
+//
+// The last line of standard output is one JSON object: {"event":"final","mode":...,...}; in offline mode it
+// carries "weights_hash" (WeightsHash, 16 hex digits).
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+#include <CLI/CLI.hpp>
+
+#include "common/config/config_hash.h"
+#include "common/config/config_validator.h"
+#include "common/status.h"
+#include "common/transport/participant.h"
+#include "common/transport/participant_config.h"
+#include "common/transport/participant_flags.h"
+#include "common/transport/reader.h"
+#include "common/transport/writer.h"
+#include "learner/learner_engine.h"
+#include "tools/record/recording_convert.h"
+#include "tools/record/recording_reader.h"
+#include "tools/replay/offline_replay.h"
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using std::chrono::milliseconds;
+using std::chrono::seconds;
+
+volatile std::sig_atomic_t g_signal = 0;
+
+void OnSignal(int signal) { g_signal = signal; }
+
+struct Flags {
+  std::string in;
+  std::string mode = "offline";
+  std::string pace = "fast";
+  rqf::transport::ParticipantOptions dds;
+  bool retarget_run = false;
+  int wait_s = 60;
+  int write_timeout_s = 60;
+  std::string run_dir;
+  int update_threads = 1;
+  std::string log_level = "info";
+};
+
+rqf::Status FromTransport(const rqf::transport::TransportStatus& status, const std::string& what) {
+  if (status.ok()) return rqf::Status::Ok();
+  rqf::StatusCode code = rqf::StatusCode::kInternal;
+  if (status.code() == rqf::transport::TransportCode::kInvalidArgument)
+    code = rqf::StatusCode::kInvalidArgument;
+  if (status.code() == rqf::transport::TransportCode::kNotFound) code = rqf::StatusCode::kNotFound;
+  return rqf::Status(code, what + ": " + status.ToString());
+}
+
+std::string JsonMap(const std::map<std::string, int64_t>& counts) {
+  std::string out = "{";
+  for (const auto& [key, count] : counts) {
+    if (out.size() > 1) out += ',';
+    out += "\"" + key + "\":" + std::to_string(count);
+  }
+  return out + "}";
+}
+
+rqf::Status ReplayOffline(const Flags& flags, rqf::RecordingReader* reader) {
+  const rqf::recording::RecordingHeader& header = reader->header();
+  RQF_RETURN_IF_ERROR(rqf::ValidateRunConfig(header.config(), flags.in + " (recording header)"));
+  if (rqf::ConfigHash(header.config()) != header.config_hash()) {
+    spdlog::warn(
+        "rqf-replay: the recorded config hashes to {} but the header says {}: the learner will reject "
+        "the samples as of another config",
+        rqf::ConfigHashHex(rqf::ConfigHash(header.config())), rqf::ConfigHashHex(header.config_hash()));
+  }
+  rqf::LearnerEngineOptions options;
+  options.run_id = header.run_id();
+  options.run_dir = flags.run_dir;
+  options.update_threads = flags.update_threads;
+  RQF_ASSIGN_OR_RETURN(std::unique_ptr<rqf::LearnerEngine> engine,
+                       rqf::LearnerEngine::Create(header.config(), options));
+  spdlog::info("rqf-replay: offline replay of run '{}' ({}lockstep) from {}", header.run_id(),
+               header.config().learner().lockstep() ? "" : "not in ", flags.in);
+  const auto start = Clock::now();
+  RQF_ASSIGN_OR_RETURN(const rqf::OfflineReplayResult result, rqf::ReplayOffline(reader, engine.get()));
+  const double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
+  if (result.truncated_tail)
+    spdlog::warn("rqf-replay: the recording ends in an incomplete frame at byte {} (left out)",
+                 reader->tail_offset());
+  if (!flags.run_dir.empty()) RQF_RETURN_IF_ERROR(engine->FlushMetrics());
+  std::printf(
+      "{\"event\":\"final\",\"mode\":\"offline\",\"records\":%lld,\"batches\":%lld,\"batches_rejected\":%lld,"
+      "\"rejected_by_reason\":%s,\"episodes\":%lld,\"episodes_rejected\":%lld,\"updates\":%lld,"
+      "\"weights_taken\":%lld,\"closed_cleanly\":%s,\"truncated_tail\":%s,\"seconds\":%.3f,"
+      "\"weights_hash\":\"%s\"}\n",
+      (long long)result.records, (long long)result.batches, (long long)result.batches_rejected,
+      JsonMap(result.rejected_by_reason).c_str(), (long long)result.episodes,
+      (long long)result.episodes_rejected, (long long)engine->Stats().updates,
+      (long long)result.weights_taken, result.closed_cleanly ? "true" : "false",
+      result.truncated_tail ? "true" : "false", elapsed, rqf::ConfigHashHex(result.weights_hash).c_str());
+  std::fflush(stdout);
+  return rqf::Status::Ok();
+}
+
+// Writes `sample`, retrying while the learner's history is full, up to the write timeout.
+template <typename T>
+rqf::Status WriteWithBackPressure(rqf::transport::Writer<T>* writer, const T& sample, const Flags& flags) {
+  const auto deadline = Clock::now() + seconds(flags.write_timeout_s);
+  while (true) {
+    const rqf::transport::TransportStatus status = writer->Write(sample, milliseconds(100));
+    if (status.ok()) return rqf::Status::Ok();
+    if (!status.IsTimeout()) return FromTransport(status, "writing to " + writer->topic_name());
+    if (g_signal != 0)
+      return rqf::FailedPreconditionError("interrupted while writing to " + writer->topic_name());
+    if (Clock::now() >= deadline) {
+      return rqf::FailedPreconditionError("the learner took nothing from " + writer->topic_name() + " for " +
+                                          std::to_string(flags.write_timeout_s) + " s");
+    }
+  }
+}
+
+rqf::Status ReplayDds(const Flags& flags, const CLI::App& app, rqf::RecordingReader* reader) {
+  const rqf::recording::RecordingHeader& header = reader->header();
+  rqf::transport::ParticipantOptions dds =
+      rqf::ParticipantOptionsFromConfig(header.config().transport(), "rqf-replay");
+  if (app.count("--dds-domain") > 0) dds.domain_id = flags.dds.domain_id;
+  if (app.count("--dds-prefix") > 0) dds.topic_prefix = flags.dds.topic_prefix;
+  if (app.count("--dds-profile") > 0) dds.profile = flags.dds.profile;
+  if (app.count("--dds-profiles-dir") > 0) dds.profiles_dir = flags.dds.profiles_dir;
+  if (app.count("--discovery-server") > 0) dds.discovery_server = flags.dds.discovery_server;
+
+  std::unique_ptr<rqf::transport::Participant> participant;
+  RQF_RETURN_IF_ERROR(
+      FromTransport(rqf::transport::Participant::Create(dds, &participant), "joining the DDS domain"));
+  std::unique_ptr<rqf::transport::Writer<rqf::TransitionBatch>> transitions;
+  std::unique_ptr<rqf::transport::Writer<rqf::EpisodeReport>> episodes;
+  RQF_RETURN_IF_ERROR(
+      FromTransport(rqf::transport::Writer<rqf::TransitionBatch>::Create(*participant, &transitions),
+                    "creating the transitions writer"));
+  RQF_RETURN_IF_ERROR(
+      FromTransport(rqf::transport::Writer<rqf::EpisodeReport>::Create(*participant, &episodes),
+                    "creating the episodes writer"));
+  spdlog::info("rqf-replay: waiting up to {} s for a learner on {}", flags.wait_s, transitions->topic_name());
+  RQF_RETURN_IF_ERROR(FromTransport(transitions->WaitForMatchedReaders(1, seconds(flags.wait_s)),
+                                    "waiting for a reader of " + transitions->topic_name()));
+  RQF_RETURN_IF_ERROR(FromTransport(episodes->WaitForMatchedReaders(1, seconds(flags.wait_s)),
+                                    "waiting for a reader of " + episodes->topic_name()));
+
+  std::string target_run = header.run_id();
+  if (flags.retarget_run) {
+    std::unique_ptr<rqf::transport::Reader<rqf::Control>> control;
+    RQF_RETURN_IF_ERROR(FromTransport(rqf::transport::Reader<rqf::Control>::Create(*participant, &control),
+                                      "creating the control reader"));
+    std::vector<rqf::Control> controls;
+    RQF_RETURN_IF_ERROR(FromTransport(control->Take(1, seconds(flags.wait_s), &controls),
+                                      "waiting for the learner's control state"));
+    target_run = controls.front().run_id();
+    spdlog::info("rqf-replay: samples of run '{}' are replayed as run '{}'", header.run_id(), target_run);
+  }
+
+  const auto start = Clock::now();
+  int64_t records = 0, batches = 0, reports = 0, controls_skipped = 0;
+  rqf::recording::Record record;
+  while (true) {
+    if (g_signal != 0)
+      return rqf::FailedPreconditionError("interrupted after " + std::to_string(records) + " records");
+    RQF_ASSIGN_OR_RETURN(const bool more, reader->Next(&record));
+    if (!more) break;
+    ++records;
+    if (record.has_control()) {
+      ++controls_skipped;
+      continue;
+    }
+    if (flags.pace == "original")
+      std::this_thread::sleep_until(start + std::chrono::nanoseconds(record.receive_time_ns()));
+    if (record.has_transitions()) {
+      RQF_ASSIGN_OR_RETURN(rqf::TransitionBatch batch, rqf::FromRecording(record.transitions()));
+      if (batch.run_id() == header.run_id()) batch.run_id(target_run);
+      RQF_RETURN_IF_ERROR(WriteWithBackPressure(transitions.get(), batch, flags));
+      ++batches;
+    } else if (record.has_episode()) {
+      RQF_ASSIGN_OR_RETURN(rqf::EpisodeReport report, rqf::FromRecording(record.episode()));
+      if (report.run_id() == header.run_id()) report.run_id(target_run);
+      RQF_RETURN_IF_ERROR(WriteWithBackPressure(episodes.get(), report, flags));
+      ++reports;
+    }
+  }
+  RQF_RETURN_IF_ERROR(FromTransport(transitions->WaitForAcknowledgments(seconds(flags.wait_s)),
+                                    "waiting for the learner to acknowledge the transitions"));
+  RQF_RETURN_IF_ERROR(FromTransport(episodes->WaitForAcknowledgments(seconds(flags.wait_s)),
+                                    "waiting for the learner to acknowledge the episodes"));
+  const double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
+  spdlog::info("rqf-replay: published {} transition batches and {} episode reports in {:.2f} s", batches,
+               reports, elapsed);
+  std::printf(
+      "{\"event\":\"final\",\"mode\":\"dds\",\"records\":%lld,\"batches_published\":%lld,"
+      "\"episodes_published\":%lld,\"controls_skipped\":%lld,\"closed_cleanly\":%s,\"truncated_tail\":%s,"
+      "\"run_id\":\"%s\",\"seconds\":%.3f}\n",
+      (long long)records, (long long)batches, (long long)reports, (long long)controls_skipped,
+      reader->closed_cleanly() ? "true" : "false", reader->truncated_tail() ? "true" : "false",
+      target_run.c_str(), elapsed);
+  std::fflush(stdout);
+  return rqf::Status::Ok();
+}
+
+rqf::Status RunReplay(const Flags& flags, const CLI::App& app) {
+  RQF_ASSIGN_OR_RETURN(std::unique_ptr<rqf::RecordingReader> reader, rqf::RecordingReader::Open(flags.in));
+  if (flags.mode == "offline") return ReplayOffline(flags, reader.get());
+  return ReplayDds(flags, app, reader.get());
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"rqf-replay: plays a recording back into DDS or straight into a learner"};
+  Flags flags;
+  app.add_option("--in", flags.in, "Recording file (rqf-record)")->required();
+  app.add_option("--mode", flags.mode, "dds: publish the samples; offline: feed a learner engine in-process")
+      ->check(CLI::IsMember({"dds", "offline"}))
+      ->capture_default_str();
+  app.add_option("--pace", flags.pace,
+                 "dds: original (the recorded gaps) or fast (as fast as the learner takes)")
+      ->check(CLI::IsMember({"original", "fast"}))
+      ->capture_default_str();
+  rqf::transport::AddParticipantFlags(&app, &flags.dds);
+  app.add_flag("--retarget-run", flags.retarget_run,
+               "dds: replay the recorded run's samples under the run id of the learner's control state");
+  app.add_option("--wait-s", flags.wait_s, "dds: how long to wait for the learner (and its acknowledgments)")
+      ->check(CLI::Range(1, 3600))
+      ->capture_default_str();
+  app.add_option("--write-timeout-s", flags.write_timeout_s,
+                 "dds: longest wait for room in the learner's history")
+      ->check(CLI::Range(1, 3600))
+      ->capture_default_str();
+  app.add_option("--run-dir", flags.run_dir,
+                 "offline: where the learner writes its CSVs (default: no files)");
+  app.add_option("--update-threads", flags.update_threads, "offline: threads of the update")
+      ->check(CLI::Range(1, 64))
+      ->capture_default_str();
+  app.add_option("--log-level", flags.log_level, "trace, debug, info, warn, error, critical or off")
+      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}))
+      ->capture_default_str();
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : 2;
+  }
+  auto logger =
+      std::make_shared<spdlog::logger>("rqf-replay", std::make_shared<spdlog::sinks::stderr_color_sink_mt>());
+  logger->set_level(spdlog::level::from_str(flags.log_level));
+  logger->set_pattern("[%Y-%m-%d %H:%M:%S.%e] [%^%l%$] %v");
+  spdlog::set_default_logger(logger);
+
+  struct sigaction action {};
+  action.sa_handler = OnSignal;
+  sigemptyset(&action.sa_mask);
+  sigaction(SIGINT, &action, nullptr);
+  sigaction(SIGTERM, &action, nullptr);
+
+  const rqf::Status status = RunReplay(flags, app);
+  if (!status.ok()) {
+    spdlog::error("rqf-replay: {}", status.ToString());
+    spdlog::shutdown();
+    return rqf::ExitCodeFor(status);
+  }
+  spdlog::shutdown();
+  return 0;
+}
