@@ -30,6 +30,7 @@ add_library(rqf_learner_engine STATIC
   replay_snapshot.cc
   round_statistics.cc
   sample_validator.cc
+  weights_hash.cc
 )
 target_link_libraries(rqf_learner_engine PUBLIC rqf_learner_core rqf_learner_state rqf_config rqf_config_specs rqf_schemas rqf_idl
                       rqf_atomic_file spdlog::spdlog)

@@ -34,6 +34,7 @@
 #include "learner/learner_engine.h"
 #include "learner/learner_process.h"
 #include "learner/run_identity.h"
+#include "learner/weights_hash.h"
 #include "common/transport/participant_config.h"
 
 namespace {
@@ -93,7 +94,7 @@ std::string JsonEscape(const std::string& text) {
   return out;
 }
 
-void PrintFinalLine(const rqf::LearnerProcessSummary& s) {
+void PrintFinalLine(const rqf::LearnerProcessSummary& s, uint64_t weights_hash) {
   std::string rejected = "{";
   for (const auto& [reason, count] : s.stats.rejected_by_reason) {
     if (rejected.size() > 1) rejected += ',';
@@ -112,14 +113,14 @@ void PrintFinalLine(const rqf::LearnerProcessSummary& s) {
       "\"eval_rounds_done\":%lld,\"final_tests_done\":%lld,\"batches_received\":%lld,"
       "\"episodes_received\":%lld,\"episodes_rejected_total\":%lld,\"rejected_total\":%lld,"
       "\"rejected_by_reason\":%s,\"episodes_rejected\":%s,\"heartbeats_received\":%lld,"
-      "\"weights_ack_timeouts\":%lld}\n",
+      "\"weights_ack_timeouts\":%lld,\"weights_hash\":\"%016llx\"}\n",
       s.stats.done ? "true" : "false", s.stopped_by_request ? "true" : "false", (long long)s.stats.updates,
       (long long)s.stats.env_steps, (long long)s.stats.replay_size, (long long)s.stats.global_episodes,
       (unsigned long long)s.stats.weights_version, (long long)s.stats.weights_published,
       (long long)s.stats.eval_rounds_done, (long long)s.stats.final_tests_done, (long long)s.batches_received,
       (long long)s.episodes_received, (long long)s.episodes_rejected, (long long)s.stats.rejected_total,
       rejected.c_str(), episodes_rejected.c_str(), (long long)s.heartbeats_received,
-      (long long)s.weights_ack_timeouts);
+      (long long)s.weights_ack_timeouts, (unsigned long long)weights_hash);
   std::fflush(stdout);
 }
 
@@ -218,7 +219,7 @@ rqf::Status RunLearner(const Flags& flags, const CLI::App& app) {
   rqf::Status status = process->Run();
   finished.store(true);
   watcher.join();
-  PrintFinalLine(process->Summary());
+  PrintFinalLine(process->Summary(), rqf::WeightsHash(engine->CurrentWeights()));
   return status;
 }
 

@@ -3,7 +3,7 @@
 #include <limits>
 
 #include "tools/record/recording_convert.h"
-#include "tools/replay/weights_hash.h"
+#include "learner/weights_hash.h"
 
 namespace rqf {
 

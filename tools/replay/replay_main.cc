@@ -4,11 +4,20 @@
 //                   (tools/replay/offline_replay.h) and prints the hash of its final weights;
 //   --mode dds      publishes the recorded transition batches and episode reports on the run's topics
 //                   (the config's transport section, overridden by --dds-*), either keeping the recorded
-//                   gaps (--pace original) or as fast as the learner takes them (--pace fast: the topics'
-//                   back-pressure paces the writes). Control records are the learner's output and are not
+//                   gaps (--pace original), as fast as the learner takes them (--pace fast: the topics'
+//                   back-pressure paces the writes), or in lockstep with the learner (--pace lockstep, see
+//                   below). Control records are the learner's output and are not
 //                   republished. A learner started afresh has a new run id: --retarget-run takes it from
 //                   the learner's rqf/control and puts it into the samples that carried the recorded run's
 //                   id (samples of other runs stay foreign, so the learner rejects them as it did).
+//
+// --pace lockstep: the learner sees the records in the file's order across the two topics, which DDS does
+// not promise by itself (each topic is ordered, the two are not). Before an episode report that follows
+// transition batches, the replay waits until the learner's control state shows the env steps those batches
+// add up to (it runs the learner's own SampleValidator on them, so it knows which ones the learner accepts);
+// after a training episode report, until the learner's episode count has moved past it. With
+// learner.lockstep (updates run inside Ingest, by insert count) the learner then does exactly what the
+// offline replay does, and ends with the same weights hash.
 //
 // Exit codes: 0 replayed; 2 usage error, missing or foreign file; 1 corrupt recording or runtime failure.
 //
@@ -19,6 +28,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -35,7 +45,9 @@
 #include "common/transport/participant_flags.h"
 #include "common/transport/reader.h"
 #include "common/transport/writer.h"
+#include "idl/episode_report.h"
 #include "learner/learner_engine.h"
+#include "learner/sample_validator.h"
 #include "tools/record/recording_convert.h"
 #include "tools/record/recording_reader.h"
 #include "tools/replay/offline_replay.h"
@@ -175,6 +187,40 @@ rqf::Status ReplayDds(const Flags& flags, const CLI::App& app, rqf::RecordingRea
     spdlog::info("rqf-replay: samples of run '{}' are replayed as run '{}'", header.run_id(), target_run);
   }
 
+  // Lockstep: the learner's counts as its control state shows them, and what they must reach.
+  const bool lockstep = flags.pace == "lockstep";
+  std::unique_ptr<rqf::transport::Reader<rqf::Control>> control_reader;
+  std::optional<rqf::Control> latest;
+  rqf::SampleValidator validator(
+      rqf::SampleExpectations{target_run, rqf::ConfigHash(header.config()), rqf::LearnerEngineOptions().shape});
+  uint64_t expected_env_steps = 0, expected_episodes = 0;
+  bool transitions_since_episode = false;
+  // Waits until the newest control state of the target run satisfies `done`.
+  auto wait_for_learner = [&](const char* what, auto done) -> rqf::Status {
+    const auto deadline = Clock::now() + seconds(flags.wait_s);
+    std::vector<rqf::Control> controls;
+    while (!latest || !done(*latest)) {
+      if (g_signal != 0) return rqf::FailedPreconditionError(std::string("interrupted while waiting for ") + what);
+      if (Clock::now() >= deadline) {
+        return rqf::FailedPreconditionError(std::string("the learner's control state did not show ") + what +
+                                            " within " + std::to_string(flags.wait_s) + " s");
+      }
+      if (!control_reader->Take(16, milliseconds(20), &controls).ok()) continue;
+      for (rqf::Control& c : controls) {
+        if (c.run_id() == target_run) latest = std::move(c);
+      }
+    }
+    return rqf::Status::Ok();
+  };
+  if (lockstep) {
+    RQF_RETURN_IF_ERROR(FromTransport(rqf::transport::Reader<rqf::Control>::Create(*participant, &control_reader),
+                                      "creating the control reader"));
+    RQF_RETURN_IF_ERROR(wait_for_learner("a control state", [](const rqf::Control&) { return true; }));
+    // A fresh learner starts from 0, a resumed one from its checkpoint.
+    expected_env_steps = latest->global_env_steps();
+    expected_episodes = latest->global_episodes();
+  }
+
   const auto start = Clock::now();
   int64_t records = 0, batches = 0, reports = 0, controls_skipped = 0;
   rqf::recording::Record record;
@@ -193,13 +239,29 @@ rqf::Status ReplayDds(const Flags& flags, const CLI::App& app, rqf::RecordingRea
     if (record.has_transitions()) {
       RQF_ASSIGN_OR_RETURN(rqf::TransitionBatch batch, rqf::FromRecording(record.transitions()));
       if (batch.run_id() == header.run_id()) batch.run_id(target_run);
+      if (lockstep && !validator.Check(batch)) {
+        expected_env_steps += batch.num_steps();
+        transitions_since_episode = true;
+      }
       RQF_RETURN_IF_ERROR(WriteWithBackPressure(transitions.get(), batch, flags));
       ++batches;
     } else if (record.has_episode()) {
       RQF_ASSIGN_OR_RETURN(rqf::EpisodeReport report, rqf::FromRecording(record.episode()));
       if (report.run_id() == header.run_id()) report.run_id(target_run);
+      if (lockstep && transitions_since_episode) {
+        RQF_RETURN_IF_ERROR(wait_for_learner("the transitions before an episode report", [&](const rqf::Control& c) {
+          return c.global_env_steps() >= expected_env_steps;
+        }));
+        transitions_since_episode = false;
+      }
       RQF_RETURN_IF_ERROR(WriteWithBackPressure(episodes.get(), report, flags));
       ++reports;
+      if (lockstep && report.role() == rqf::kRoleTrain && rqf::CheckEpisodeReport(report, target_run).empty()) {
+        ++expected_episodes;
+        RQF_RETURN_IF_ERROR(wait_for_learner("a training episode", [&](const rqf::Control& c) {
+          return c.global_episodes() >= expected_episodes;
+        }));
+      }
     }
   }
   RQF_RETURN_IF_ERROR(FromTransport(transitions->WaitForAcknowledgments(seconds(flags.wait_s)),
@@ -236,8 +298,9 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"dds", "offline"}))
       ->capture_default_str();
   app.add_option("--pace", flags.pace,
-                 "dds: original (the recorded gaps) or fast (as fast as the learner takes)")
-      ->check(CLI::IsMember({"original", "fast"}))
+                 "dds: original (the recorded gaps), fast (as fast as the learner takes), or lockstep (the "
+                 "learner sees the file's order across topics: bit-identical to offline with learner.lockstep)")
+      ->check(CLI::IsMember({"original", "fast", "lockstep"}))
       ->capture_default_str();
   rqf::transport::AddParticipantFlags(&app, &flags.dds);
   app.add_flag("--retarget-run", flags.retarget_run,

@@ -17,7 +17,7 @@
 #include "tests/tools/replay/replay_fixture.h"
 #include "tools/record/recording_convert.h"
 #include "tools/record/recording_format.h"
-#include "tools/replay/weights_hash.h"
+#include "learner/weights_hash.h"
 
 namespace rqf {
 namespace {

@@ -26,7 +26,7 @@
 #include "tools/record/recording_convert.h"
 #include "tools/record/recording_reader.h"
 #include "tools/replay/offline_replay.h"
-#include "tools/replay/weights_hash.h"
+#include "learner/weights_hash.h"
 
 #ifndef RQF_RECORD_BINARY
 #error "RQF_RECORD_BINARY must name the rqf-record executable"
@@ -274,7 +274,9 @@ TEST_F(ReplayProcessTest, LearnerFedThroughDdsEndsWithTheWeightsOfTheOfflineRepl
   ASSERT_FALSE(ready.empty()) << learner.output();
   const std::string run_id = JsonString(ready, "run_id");
 
-  const std::string replayed = ReplayIntoDds({"--retarget-run", "--pace", "fast"});
+  // Lockstep: the learner sees the file's order across the two topics (the schedule's graph switch at
+  // episode 12 falls between transition batches), so that it does what the offline replay does.
+  const std::string replayed = ReplayIntoDds({"--retarget-run", "--pace", "lockstep"});
   EXPECT_EQ(JsonString(replayed, "run_id"), run_id);
   // Acknowledged samples are in the learner's readers; it ingests them within milliseconds.
   std::this_thread::sleep_for(std::chrono::seconds(2));
@@ -287,6 +289,9 @@ TEST_F(ReplayProcessTest, LearnerFedThroughDdsEndsWithTheWeightsOfTheOfflineRepl
   EXPECT_EQ(JsonNumber(final_line, "updates").value_or(-1), double(offline->updates));
   EXPECT_EQ(JsonNumber(final_line, "env_steps").value_or(-1), double((*offline_engine)->Stats().env_steps));
   EXPECT_EQ(JsonNumber(final_line, "rejected_total").value_or(-1), double(offline->batches_rejected));
+  char offline_hash[17];
+  std::snprintf(offline_hash, sizeof(offline_hash), "%016llx", (unsigned long long)offline->weights_hash);
+  EXPECT_EQ(JsonString(final_line, "weights_hash"), offline_hash) << "the learner's own final line";
 
   LearnerEngineOptions restored_options;
   restored_options.run_id = run_id;

@@ -1,5 +1,5 @@
 // WeightsHash is FNV-1a 64 over the weights' float bytes in agent order, as its header specifies.
-#include "tools/replay/weights_hash.h"
+#include "learner/weights_hash.h"
 
 #include <gtest/gtest.h>
 

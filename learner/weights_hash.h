@@ -1,5 +1,5 @@
-// The fingerprint of a team's weights that rqf-replay prints, so that two ways of feeding a learner the
-// same recording can be compared bit for bit with one number.
+// The fingerprint of a team's weights that rqf-learner and rqf-replay print at the end, so that two ways of
+// feeding a learner the same recording can be compared bit for bit with one number.
 #pragma once
 
 #include <cstdint>

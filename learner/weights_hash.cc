@@ -1,4 +1,4 @@
-#include "tools/replay/weights_hash.h"
+#include "learner/weights_hash.h"
 
 #include <cstring>
 
