@@ -27,4 +27,12 @@ std::string BlasDescription() {
 #endif
 }
 
+std::string BlasKernelName() {
+#ifdef RQF_HAVE_OPENBLAS
+  return openblas_get_corename();
+#else
+  return "eigen";
+#endif
+}
+
 }  // namespace rqf

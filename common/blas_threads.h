@@ -12,5 +12,8 @@ void UseSingleThreadedBlas();
 
 // "OpenBLAS <version/config>, kernel <core>" or "Eigen (no BLAS)".
 std::string BlasDescription();
+// The kernel alone: OpenBLAS's core name (e.g. "Haswell", "Cooperlake"), or "eigen" without OpenBLAS.
+// Float results are bit-identical only between runs with the same kernel (its summation order).
+std::string BlasKernelName();
 
 }  // namespace rqf

@@ -37,6 +37,7 @@
 #include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
 
+#include "common/blas_threads.h"
 #include "common/config/config_hash.h"
 #include "common/config/config_validator.h"
 #include "common/status.h"
@@ -121,12 +122,13 @@ rqf::Status ReplayOffline(const Flags& flags, rqf::RecordingReader* reader) {
       "{\"event\":\"final\",\"mode\":\"offline\",\"records\":%lld,\"batches\":%lld,\"batches_rejected\":%lld,"
       "\"rejected_by_reason\":%s,\"episodes\":%lld,\"episodes_rejected\":%lld,\"updates\":%lld,"
       "\"weights_taken\":%lld,\"closed_cleanly\":%s,\"truncated_tail\":%s,\"seconds\":%.3f,"
-      "\"weights_hash\":\"%s\"}\n",
+      "\"weights_hash\":\"%s\",\"blas_kernel\":\"%s\"}\n",
       (long long)result.records, (long long)result.batches, (long long)result.batches_rejected,
       JsonMap(result.rejected_by_reason).c_str(), (long long)result.episodes,
       (long long)result.episodes_rejected, (long long)engine->Stats().updates,
       (long long)result.weights_taken, result.closed_cleanly ? "true" : "false",
-      result.truncated_tail ? "true" : "false", elapsed, rqf::ConfigHashHex(result.weights_hash).c_str());
+      result.truncated_tail ? "true" : "false", elapsed, rqf::ConfigHashHex(result.weights_hash).c_str(),
+      rqf::BlasKernelName().c_str());
   std::fflush(stdout);
   return rqf::Status::Ok();
 }

@@ -16,3 +16,13 @@ target_compile_definitions(replay_process_test PRIVATE RQF_RECORD_BINARY="$<TARG
                            RQF_REPLAY_BINARY="$<TARGET_FILE:rqf-replay>"
                            RQF_LEARNER_BINARY="$<TARGET_FILE:rqf-learner>")
 add_dependencies(replay_process_test rqf-record rqf-replay rqf-learner)
+
+# The checked-in recording tests/fixtures/smoke-malfunction.rqfrec: offline and DDS replays reach its weights
+# hash, damaged copies give the documented errors, the malfunction's zeros are in it (label integration).
+rqf_add_test(NAME fixture_replay_test
+             SOURCES fixture_replay_test.cc ${PROJECT_SOURCE_DIR}/tests/integration/child_process.cc
+             LIBS rqf_replay rqf_config LABELS integration TIMEOUT 300)
+target_compile_definitions(fixture_replay_test PRIVATE RQF_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                           RQF_REPLAY_BINARY="$<TARGET_FILE:rqf-replay>"
+                           RQF_LEARNER_BINARY="$<TARGET_FILE:rqf-learner>")
+add_dependencies(fixture_replay_test rqf-replay rqf-learner)
