@@ -17,6 +17,10 @@
 // --flush-interval-ms, whichever comes first). Within a topic the file keeps the order of arrival; across
 // topics the order is the order in which this process took them (DDS orders no samples across topics).
 //
+// Start the recorder before the run's actors: an actor sends as soon as the learner's reader matches its
+// writer, and a sample written before the recorder's reader matched that writer is not in the recording
+// (seen: the first batch and episode of a run when the recorder and the actors started together).
+//
 // Exit codes: 0 recorded and closed; 2 usage or config error; 1 runtime failure (DDS, disk, nothing
 // received before a stop).
 //
