@@ -138,6 +138,19 @@ class LearnerEngine {
   bool ReissueStalledEvalRound(std::chrono::steady_clock::time_point now);
 
   // The control state to broadcast now.
+  //
+  // Insert credit, per train actor a (rate-limited runs):
+  //   env_steps_received(a) = env steps accepted from a's process (its ledger; 0 again when its sequence
+  //                           numbers restart at 0; restored from the checkpoint after a resume)
+  //   env_steps_allowed(a)  = env_steps_received(a) + ceil(credit / n), credit = the rate limiter's insert
+  //                           credit (0 while training is frozen: final test pending, or the end reached),
+  //                           n = the announced train actors plus any other that has sent
+  // The actor's rule: send a batch while its own count of env steps sent is below env_steps_allowed; count
+  // from 0 at its start; when the control comes from a new learner (another writer id: a restart), set the
+  // own count to env_steps_received. That last step matters: a learner resumed from a checkpoint never saw
+  // what was sent after the checkpoint, so an actor that kept its count (or lowered it only to
+  // allowed - steps_per_batch) would hold the difference as phantom credit use, and with the rate limiter
+  // counting afresh (warm-up again) the run could stall one update short, for good (measured: issue 4).
   Control ControlState() const;
   LearnerStats Stats() const;
   bool done() const;

@@ -174,7 +174,11 @@ rqf::Status RunLearner(const Flags& flags, const CLI::App& app) {
   engine_options.snapshot_replay = flags.snapshot_replay;
   RQF_ASSIGN_OR_RETURN(std::unique_ptr<rqf::LearnerEngine> engine,
                        rqf::LearnerEngine::Create(config, engine_options));
-  if (flags.resume) {
+  if (!flags.resume) {
+    // A checkpoint of the start, so that a learner killed before its first periodic one can be resumed.
+    RQF_ASSIGN_OR_RETURN(const std::filesystem::path first, engine->WriteCheckpoint());
+    spdlog::info("rqf-learner: checkpoint of the start {}", first.string());
+  } else {
     RQF_RETURN_IF_ERROR(
         engine->RestoreLatest().Annotate("resuming from " + (run_dir / "checkpoints").string()));
     const rqf::LearnerStats stats = engine->Stats();

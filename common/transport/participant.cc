@@ -1,5 +1,9 @@
 #include "common/transport/participant.h"
 
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
 #include <cstdlib>
 #include <filesystem>
 #include <mutex>
@@ -143,6 +147,42 @@ TransportStatus ParticipantQosFromProfile(const ParticipantOptions& options, dds
   return TransportStatus::Ok();
 }
 
+// The RTPS well-known ports of participant `id` in `domain` (the specification's defaults: PB 7400, DG 250,
+// PG 2, d1 10, d3 11): its metatraffic and user unicast ports. Fast DDS's shared-memory transport names its
+// port segments after the same numbers (/dev/shm/fastrtps_port<N>).
+int MetatrafficUnicastPort(int domain, int id) { return 7400 + 250 * domain + 10 + 2 * id; }
+int UserUnicastPort(int domain, int id) { return 7400 + 250 * domain + 11 + 2 * id; }
+
+bool UdpPortFree(int port) {
+  const int fd = socket(AF_INET, SOCK_DGRAM, 0);
+  if (fd < 0) return false;
+  sockaddr_in address{};
+  address.sin_family = AF_INET;
+  address.sin_addr.s_addr = htonl(INADDR_ANY);
+  address.sin_port = htons(uint16_t(port));
+  const bool free = bind(fd, reinterpret_cast<const sockaddr*>(&address), sizeof(address)) == 0;
+  close(fd);
+  return free;
+}
+
+// The participant id to ask for: the lowest whose unicast ports no live process holds AND whose
+// shared-memory port no process (live or dead) has left in /dev/shm. Fast DDS's own choice is the lowest id
+// with free UDP ports, which is the id of a process that was just killed: a restarted process then takes
+// over the dead one's shared-memory ports, and Fast DDS 2.9 delivers nothing through them to the peers that
+// still hold the old ones, for tens of seconds (seen with a learner killed and resumed). -1 (Fast DDS
+// decides) if every id is taken.
+int32_t FreshParticipantId(int domain) {
+  constexpr int kMaxParticipantId = 119;  // higher ids' ports leave the domain's port range
+  for (int id = 0; id <= kMaxParticipantId; ++id) {
+    const std::string shm_port = "/dev/shm/fastrtps_port" + std::to_string(UserUnicastPort(domain, id));
+    std::error_code error;
+    if (std::filesystem::exists(shm_port, error)) continue;
+    if (!UdpPortFree(MetatrafficUnicastPort(domain, id)) || !UdpPortFree(UserUnicastPort(domain, id))) continue;
+    return id;
+  }
+  return -1;
+}
+
 }  // namespace
 
 TransportStatus ParticipantOptions::Validate() const {
@@ -188,6 +228,7 @@ TransportStatus Participant::Create(const ParticipantOptions& unresolved, std::u
   status = ParticipantQosFromProfile(options, &qos);
   if (!status.ok()) return status;
   qos.name(options.name);
+  if (qos.wire_protocol().participant_id < 0) qos.wire_protocol().participant_id = FreshParticipantId(options.domain_id);
   if (!options.discovery_server.empty()) {
     auto& discovery = qos.wire_protocol().builtin.discovery_config;
     discovery.m_DiscoveryServers.clear();

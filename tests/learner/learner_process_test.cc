@@ -246,17 +246,24 @@ class FakeActors {
     int steps_in_episode = 0;
   };
 
-  // A restarted learner knows only the env steps of its checkpoint: the steps sent after it are lost,
-  // so an actor's own count may exceed what the new learner grants. Rebase it so that one batch fits.
+  // A restarted learner knows only the env steps of its checkpoint: the steps sent after it went to the
+  // dead learner and are lost, but an actor's own count still holds them, and the credit
+  // (env_steps_allowed = what the learner received from the actor + its share of the rate limiter's
+  // credit) would stay below that count for good. So the actor takes the new learner's count of what it
+  // received (InsertCredit.env_steps_received) as its own. A batch still in flight at that moment is
+  // then counted by the learner but no longer by the actor: a one-off over-grant of at most those steps.
   // Its eval rounds begin again after the checkpoint, with the round ids of then: serve them again.
   void OnNewLearner(const Control& control) {
     ++new_learners_seen_;
     rounds_served_.clear();
-    for (auto& [id, actor] : actors_) {
-      const uint64_t allowed = AllowedFor(control, id);
-      const uint64_t rebased = allowed > uint64_t(kStepsPerBatch) ? allowed - kStepsPerBatch : 0;
-      actor.sent_steps = std::min(actor.sent_steps, rebased);
+    for (auto& [id, actor] : actors_) actor.sent_steps = ReceivedFor(control, id);
+  }
+
+  static uint64_t ReceivedFor(const Control& control, uint32_t id) {
+    for (const InsertCredit& credit : control.insert_credit()) {
+      if (credit.actor_id() == id) return credit.env_steps_received();
     }
+    return 0;
   }
 
   static uint64_t AllowedFor(const Control& control, uint32_t id) {
@@ -358,10 +365,11 @@ class LearnerProcessTest : public ::testing::Test {
         args.push_back(o);
       }
     }
-    for (const std::string& a : {std::string("--run-dir"), run_dir_.string(), std::string("--dds-domain"),
-                                 std::to_string(options_.domain_id), std::string("--dds-prefix"),
-                                 options_.topic_prefix, std::string("--log-period-ms"), std::string("1000"),
-                                 std::string("--stats-every-updates"), std::string("5")}) {
+    for (const std::string& a :
+         {std::string("--run-dir"), run_dir_.string(), std::string("--dds-domain"),
+          std::to_string(options_.domain_id), std::string("--dds-prefix"), options_.topic_prefix,
+          std::string("--dds-profile"), options_.profile, std::string("--log-period-ms"), std::string("1000"),
+          std::string("--stats-every-updates"), std::string("5")}) {
       args.push_back(a);
     }
     return args;
@@ -594,11 +602,11 @@ TEST_F(LearnerProcessTest, MalformedConfigExitsWithTwoAndNamesFileLineAndField) 
   EXPECT_EQ(WEXITSTATUS(flag_status), 2);
 }
 
-// DISABLED: known failure, issue 4. After the SIGKILL and --resume the restored learner (same run id, counters
-// from the checkpoint) receives nothing more from the test's actors ("live actors 0", episodes stay at the
-// checkpoint's) and the run never reaches stop within 120 s. Suspected: the actors' credit rebase after a
-// learner restart and the re-issued eval round; to be fixed with the rqf-actor process.
-TEST_F(LearnerProcessTest, DISABLED_ResumesAfterSigkillWithTheSameRunIdAndCountersFromTheCheckpoint) {
+// The learner is killed mid-run (SIGKILL) and restarted with --resume while its actors live on, over the
+// local profile (shared memory). The restarted learner must not take the killed one's participant id: Fast
+// DDS 2.9 then reuses the dead process's shared-memory ports, and the surviving actors' participant
+// exchanged no user data with it for 25 s or more (5 of 19 runs, before common/transport chose fresh ids).
+TEST_F(LearnerProcessTest, ResumesAfterSigkillWithTheSameRunIdAndCountersFromTheCheckpoint) {
   FakeActors actors(options_);
   std::string run_id;
   {
