@@ -1,0 +1,166 @@
+#!/usr/bin/python3
+"""rqf-report on run directories made by real short runs: the smoke config through rqf-launch (real learner
+and actor processes over DDS), RQF with seeds 1 and 2, IQF with seed 1. Checks that every output is written,
+that Table I's numbers equal a recomputation from eval.csv done here, that Fig. 2's points are the seed means
+of the periodic rounds, that one seed and an unfinished run are stated, and that bad input exits 2.
+
+Environment (set by CTest): RQF_LAUNCH_BINARY, RQF_REPORT, RQF_SOURCE_DIR."""
+
+import csv
+import math
+import os
+import shutil
+import subprocess
+import tempfile
+import unittest
+
+LAUNCH = os.environ["RQF_LAUNCH_BINARY"]
+REPORT = os.environ["RQF_REPORT"]
+SMOKE = os.path.join(os.environ["RQF_SOURCE_DIR"], "configs", "smoke.textproto")
+
+# Student t 0.975 quantile with 1 degree of freedom, from a printed t table (two seeds -> 1 dof).
+T975_DOF1 = 12.7062
+
+
+def launch(run_dir, seed, algorithm, domain):
+    result = subprocess.run(
+        [LAUNCH, "--config", SMOKE, "--set", f"run.seed={seed}", "--set", f"learner.algorithm={algorithm}",
+         "--run-dir", run_dir, "--dds-domain", str(domain), "--dds-prefix", f"rqfreport{domain}/",
+         "--no-progress"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, timeout=180, text=True)
+    if result.returncode != 0 or '"completed":true' not in result.stdout:
+        raise RuntimeError(f"rqf-launch {run_dir} failed ({result.returncode}):\n{result.stdout[-3000:]}")
+
+
+def report(*args):
+    return subprocess.run([REPORT, *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, timeout=120,
+                          text=True)
+
+
+def eval_rows(run_dir):
+    with open(os.path.join(run_dir, "eval.csv"), newline="") as f:
+        return list(csv.DictReader(f))
+
+
+class ReportTest(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.tmp = tempfile.mkdtemp(prefix="rqf-report-test-")
+        cls.runs = {("RQF", 1): "rqf-seed1", ("RQF", 2): "rqf-seed2", ("IQF", 1): "iqf-seed1"}
+        for i, ((algorithm, seed), name) in enumerate(cls.runs.items()):
+            launch(os.path.join(cls.tmp, name), seed, algorithm, 71 + i)
+        cls.out = os.path.join(cls.tmp, "report")
+        cls.result = report("--runs", *[os.path.join(cls.tmp, n) for n in cls.runs.values()], "--out", cls.out)
+
+    @classmethod
+    def tearDownClass(cls):
+        shutil.rmtree(cls.tmp, ignore_errors=True)
+
+    def run_dir(self, algorithm, seed):
+        return os.path.join(self.tmp, self.runs[(algorithm, seed)])
+
+    def test_report_writes_figures_table_and_notes(self):
+        self.assertEqual(self.result.returncode, 0, self.result.stderr)
+        for name in ("fig2.png", "fig2.csv", "fig3.png", "table1.md", "table1.csv", "table1.png", "notes.txt"):
+            path = os.path.join(self.out, name)
+            self.assertTrue(os.path.isfile(path), name)
+            self.assertGreater(os.path.getsize(path), 100, name)
+        for name in ("fig2.png", "fig3.png", "table1.png"):
+            with open(os.path.join(self.out, name), "rb") as f:
+                self.assertEqual(f.read(8), b"\x89PNG\r\n\x1a\n", name)
+
+    def test_table_numbers_equal_a_recomputation_from_eval_csv(self):
+        with open(os.path.join(self.out, "table1.csv"), newline="") as f:
+            table = {(r["algorithm"], r["phase"], r["metric"]): r for r in csv.DictReader(f)}
+        with open(os.path.join(self.out, "table1.md")) as f:
+            markdown = f.read()
+        columns = {"reward": "mean_return", "stable": "stable_fraction"}
+        for algorithm, seeds in (("RQF", (1, 2)), ("IQF", (1,))):
+            for phase_index, phase in ((0, "before"), (1, "after")):
+                for metric, column in columns.items():
+                    values = []
+                    for seed in seeds:
+                        tests = [r for r in eval_rows(self.run_dir(algorithm, seed))
+                                 if r["final_test"] == "1" and int(r["phase"]) == phase_index]
+                        self.assertEqual(len(tests), 1, f"{algorithm} seed {seed} {phase}: one final test")
+                        values.append(float(tests[0][column]))
+                    row = table[(algorithm, phase, metric)]
+                    mean = sum(values) / len(values)
+                    self.assertAlmostEqual(float(row["mean"]), mean, places=6)
+                    self.assertEqual(int(row["n_seeds"]), len(seeds))
+                    if len(seeds) == 2:
+                        sd = math.sqrt(sum((v - mean) ** 2 for v in values) / 1)
+                        ci = T975_DOF1 * sd / math.sqrt(2)
+                        self.assertAlmostEqual(float(row["ci95"]), ci, delta=1e-4 * max(1.0, ci))
+                        self.assertIn(f"{mean:.2f} ± {ci:.2f}", markdown)
+                    else:
+                        self.assertEqual(row["ci95"], "")
+                        self.assertIn(f"{mean:.2f} (1 seed, no CI)", markdown)
+
+    def test_table_carries_the_papers_numbers(self):
+        with open(os.path.join(self.out, "table1.md")) as f:
+            markdown = f.read()
+        for cell in ("566.43 ± 15.64", "0.98 ± 0.00", "380.76 ± 217.52", "0.87 ± 0.08", "663.74 ± 48.24",
+                     "0.87 ± 0.05", "732.63 ± 51.19", "0.88 ± 0.05"):
+            self.assertIn(cell, markdown)
+
+    def test_fig2_points_are_seed_means_of_the_periodic_rounds(self):
+        with open(os.path.join(self.out, "fig2.csv"), newline="") as f:
+            points = {(r["algorithm"], int(r["global_episode"])): r for r in csv.DictReader(f)}
+        by_episode = {}
+        for seed in (1, 2):
+            for r in eval_rows(self.run_dir("RQF", seed)):
+                if r["final_test"] == "0":
+                    by_episode.setdefault(int(r["global_episode"]), []).append(float(r["mean_return"]))
+        self.assertTrue(by_episode)
+        for episode, values in by_episode.items():
+            point = points[("RQF", episode)]
+            self.assertAlmostEqual(float(point["mean_return"]), sum(values) / len(values), places=5)
+            self.assertEqual(int(point["n_seeds"]), len(values))
+        self.assertFalse([k for k in points if k[0] == "RQF" and k[1] not in by_episode])
+
+    def test_one_seed_and_too_few_seeds_are_stated(self):
+        with open(os.path.join(self.out, "notes.txt")) as f:
+            notes = f.read()
+        self.assertIn("IQF: 1 seed(s) [1], the paper has 3 runs; no confidence interval with one seed", notes)
+        self.assertIn("RQF: 2 seed(s) [1, 2], the paper has 3 runs", notes)
+        self.assertIn("final test before the malfunction has 10 episodes (the paper: 1000)", notes)
+
+    def test_an_unfinished_run_is_stated_not_hidden(self):
+        # The first rounds of a real run, as a run stopped early leaves them: no end line in learner.log.
+        partial = os.path.join(self.tmp, "rqf-partial")
+        shutil.copytree(self.run_dir("RQF", 2), partial)
+        rows = eval_rows(partial)[:2]
+        with open(os.path.join(partial, "eval.csv"), "w", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=list(rows[0].keys()))
+            w.writeheader()
+            w.writerows(rows)
+        with open(os.path.join(partial, "learner.log")) as f:
+            log = [line for line in f if "the run is complete" not in line]
+        with open(os.path.join(partial, "learner.log"), "w") as f:
+            f.writelines(log)
+        out = os.path.join(self.tmp, "report-partial")
+        result = report("--runs", self.run_dir("RQF", 1), partial, "--out", out)
+        self.assertEqual(result.returncode, 0, result.stderr)
+        with open(os.path.join(out, "table1.md")) as f:
+            markdown = f.read()
+        self.assertIn(f"RQF-seed2 ({partial}) is not complete: eval data up to episode 40 of 80", markdown)
+        self.assertIn("RQF-seed2: no final test after the malfunction; Table I leaves it out", markdown)
+        self.assertIn("missing data", result.stdout)
+
+    def test_a_directory_that_is_not_a_run_dir_exits_2(self):
+        result = report("--runs", self.tmp, "--out", os.path.join(self.tmp, "never"))
+        self.assertEqual(result.returncode, 2)
+        self.assertIn("is not a run directory", result.stderr)
+        self.assertFalse(os.path.exists(os.path.join(self.tmp, "never")))
+        result = report("--runs", os.path.join(self.tmp, "no-such-dir"))
+        self.assertEqual(result.returncode, 2)
+        self.assertIn("no such directory", result.stderr)
+
+    def test_the_same_algorithm_and_seed_twice_exits_2(self):
+        result = report("--runs", self.run_dir("RQF", 1), self.run_dir("RQF", 1), "--out", self.tmp)
+        self.assertEqual(result.returncode, 2)
+        self.assertIn("are both RQF seed 1", result.stderr)
+
+
+if __name__ == "__main__":
+    unittest.main(verbosity=2)

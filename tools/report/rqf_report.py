@@ -1,0 +1,108 @@
+#!/usr/bin/python3
+"""rqf-report: from run directories to the paper's Fig. 2, Fig. 3 and Table I.
+
+  rqf-report --runs DIR [DIR ...] [--out DIR]
+
+Runs are grouped by algorithm (learner.algorithm of each run's config.textproto) and, within one, by seed
+(run.seed). Writes into --out (default: the current directory): fig2.png + fig2.csv, fig3.png,
+table1.md + table1.csv + table1.png, and notes.txt (missing data: unfinished runs, fewer seeds than the
+paper's three, absent final tests -- also repeated in table1.md and on stdout).
+
+Exit codes: 0 written; 2 bad input (a directory that is not a run directory, two runs of the same
+algorithm and seed, no runs); 1 anything else.
+"""
+
+import argparse
+import os
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+
+from paper_table import PAPER_RUNS, PAPER_TEST_EPISODES  # noqa: E402
+from run_data import RunData, RunDirError  # noqa: E402
+
+
+def group_runs(runs):
+    """algorithm -> [RunData], IQF before RQF (the paper's order), others after; duplicates are an error."""
+    groups = {}
+    for run in runs:
+        same = [r for r in groups.get(run.algorithm, []) if r.seed == run.seed]
+        if same:
+            raise RunDirError(f"{run.run_dir} and {same[0].run_dir} are both {run.algorithm} seed {run.seed}")
+        groups.setdefault(run.algorithm, []).append(run)
+    order = sorted(groups, key=lambda a: ({"IQF": 0, "RQF": 1}.get(a, 2), a))
+    return {a: sorted(groups[a], key=lambda r: r.seed) for a in order}
+
+
+def missing_data_notes(groups):
+    notes = []
+    for algorithm, runs in groups.items():
+        seeds = [r.seed for r in runs]
+        if len(runs) < PAPER_RUNS:
+            notes.append(f"{algorithm}: {len(runs)} seed(s) {seeds}, the paper has {PAPER_RUNS} runs"
+                         + ("; no confidence interval with one seed" if len(runs) == 1 else ""))
+        for run in runs:
+            if not run.complete:
+                last = run.rounds[-1].global_episode if run.rounds else 0
+                notes.append(f"{run.name} ({run.run_dir}) is not complete: eval data up to episode {last} of "
+                             f"{run.total_episodes}")
+            for phase, label in ((0, "before"), (1, "after")):
+                if phase == 1 and not run.malfunctions:
+                    notes.append(f"{run.name}: its schedule has no malfunction")
+                    continue
+                test = run.final_test(phase)
+                if test is None:
+                    notes.append(f"{run.name}: no final test {label} the malfunction; Table I leaves it out")
+                elif test.episodes != PAPER_TEST_EPISODES:
+                    notes.append(f"{run.name}: the final test {label} the malfunction has {test.episodes} "
+                                 f"episodes (the paper: {PAPER_TEST_EPISODES})")
+        malfunction_sets = {tuple(r.malfunctions) for r in runs}
+        if len(malfunction_sets) > 1:
+            notes.append(f"{algorithm}: the runs break the leg at different episodes {sorted(malfunction_sets)}")
+    return notes
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(prog="rqf-report", description=__doc__.split("\n\n")[0])
+    parser.add_argument("--runs", nargs="+", required=True, metavar="DIR", help="run directories")
+    parser.add_argument("--out", default=".", metavar="DIR", help="output directory (created if absent)")
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as e:
+        return 0 if e.code == 0 else 2
+    try:
+        runs = [RunData(d) for d in args.runs]
+        groups = group_runs(runs)
+    except RunDirError as e:
+        print(f"rqf-report: {e}", file=sys.stderr)
+        return 2
+
+    # Imported here so that bad input is reported without waiting for matplotlib.
+    from figures import write_fig2, write_fig3
+    from table1 import write_table1
+
+    os.makedirs(args.out, exist_ok=True)
+    notes = missing_data_notes(groups)
+    malfunctions = sorted({ep for runs_ in groups.values() for r in runs_ for ep in r.malfunctions})
+    out = lambda name: os.path.join(args.out, name)  # noqa: E731
+    write_fig2(groups, malfunctions, out("fig2.csv"), out("fig2.png"), notes)
+    fig3_notes = []
+    write_fig3(groups, out("fig3.png"), fig3_notes)
+    write_table1(groups, out("table1.md"), out("table1.csv"), out("table1.png"), notes)
+    with open(out("notes.txt"), "w", encoding="utf-8") as f:
+        f.write("\n".join(notes + fig3_notes) + "\n")
+    for algorithm, runs_ in groups.items():
+        print(f"rqf-report: {algorithm}: seeds {[r.seed for r in runs_]}")
+    for n in notes:
+        print(f"rqf-report: missing data: {n}")
+    print(f"rqf-report: wrote fig2.png fig2.csv fig3.png table1.md table1.csv table1.png notes.txt to "
+          f"{os.path.abspath(args.out)}")
+    return 0
+
+
+if __name__ == "__main__":
+    try:
+        sys.exit(main())
+    except Exception as e:  # a runtime failure (unreadable file, plotting error): exit 1, with the cause
+        print(f"rqf-report: failed: {type(e).__name__}: {e}", file=sys.stderr)
+        sys.exit(1)
