@@ -51,10 +51,11 @@ bool EvaluationRounds::QueueFinalTest(int64_t global_episodes, int phase) {
   return true;
 }
 
-void EvaluationRounds::Activate(uint64_t latest_version) {
+void EvaluationRounds::Activate(uint64_t latest_version, int current_phase) {
   if (active_ || queue_.empty() || latest_version == 0) return;
   EvalRoundRequest request = queue_.front();
   queue_.pop_front();
+  if (!request.final_test) request.phase = current_phase;
   request.round_id = next_round_id_++;
   request.pinned_version = latest_version;
   active_ = request;

@@ -59,9 +59,10 @@ class EvaluationRounds {
   // Queues a final test round of phase `phase` (no-op when final_test_episodes is 0); returns whether one
   // was queued.
   bool QueueFinalTest(int64_t global_episodes, int phase);
-  // Activates the first queued round if none is active, pinned to `latest_version`. Nothing is activated
-  // while latest_version is 0 (no weights published yet).
-  void Activate(uint64_t latest_version);
+  // Activates the first queued round if none is active, pinned to `latest_version`; a periodic round
+  // measures `current_phase` (the schedule's phase now: the malfunctions its episodes run with), a final
+  // test the phase it was queued for. Nothing is activated while latest_version is 0 (no weights yet).
+  void Activate(uint64_t latest_version, int current_phase = 0);
 
   // Issues the active round again under a new round id, pinned to `latest_version`, dropping the episodes
   // it has (for a round nobody can run: see evaluation.stalled_round_timeout_s). Returns the new request, or

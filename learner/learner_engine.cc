@@ -287,7 +287,7 @@ void LearnerEngine::AdvanceLocked() {
     spdlog::info("learner: {} training episodes reached{}", global_episodes_,
                  end_test_done_ ? "" : "; final test before stopping");
   }
-  eval_.Activate(published_version_);
+  eval_.Activate(published_version_, schedule_.phase());
 }
 
 bool LearnerEngine::TrainingFrozenLocked() const {
@@ -393,7 +393,7 @@ std::optional<Params> LearnerEngine::MaybeWeights() {
   }
   Params params = WeightsLocked(version);
   std::lock_guard<std::mutex> lock(mu_);
-  eval_.Activate(published_version_);  // a round may have waited for the first weights
+  eval_.Activate(published_version_, schedule_.phase());  // a round may have waited for the first weights
   return params;
 }
 

@@ -171,5 +171,21 @@ TEST(EvaluationRoundsTest, AReissuedRoundHasANewIdTheNewestVersionAndDropsItsEpi
   EXPECT_DOUBLE_EQ(result->stable_fraction, 0.5);
 }
 
+TEST(EvaluationRoundsTest, APeriodicRoundMeasuresThePhaseItRunsInAndAFinalTestItsOwn) {
+  EvaluationRounds rounds(/*every_episodes=*/10, /*episodes_per_round=*/1, /*trajectories_to_keep=*/0,
+                          /*final_test_episodes=*/1);
+  ASSERT_TRUE(rounds.QueueFinalTest(10, /*phase=*/0));
+  rounds.OnTrainingEpisodes(10);
+  rounds.Activate(3, /*current_phase=*/0);
+  ASSERT_TRUE(rounds.active()->final_test);
+  EXPECT_EQ(rounds.active()->phase, 0);
+  ASSERT_TRUE(rounds.AddEpisode(Episode(*rounds.active(), 1.0, false)));
+  // The schedule event applied after the final test: the periodic round of episode 10 runs in phase 1.
+  rounds.Activate(4, /*current_phase=*/1);
+  ASSERT_TRUE(rounds.active());
+  EXPECT_FALSE(rounds.active()->final_test);
+  EXPECT_EQ(rounds.active()->phase, 1);
+}
+
 }  // namespace
 }  // namespace rqf

@@ -52,6 +52,7 @@ struct Flags {
   int update_threads = 1;
   double progress_period_s = 2;
   bool no_progress = false;
+  bool snapshot_replay = false;
 };
 
 // The DDS flags given on the command line, to pass on to every child unchanged.
@@ -107,6 +108,7 @@ rqf::Status RunLaunch(const Flags& flags, const CLI::App& app, rqf::LaunchSummar
   options.dds_flags = GivenDdsFlags(app, flags.dds);
   options.log_level = flags.log_level;
   options.learner_flags = {"--update-threads", std::to_string(flags.update_threads)};
+  if (flags.snapshot_replay) options.learner_flags.push_back("--snapshot-replay");
   options.max_restarts = flags.max_restarts;
   options.max_learner_restarts = flags.max_learner_restarts;
   options.progress_period = std::chrono::milliseconds(int64_t(flags.progress_period_s * 1000));
@@ -187,6 +189,9 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.1, 3600.0))
       ->capture_default_str();
   app.add_flag("--no-progress", flags.no_progress, "No progress line (logs only)");
+  app.add_flag("--snapshot-replay", flags.snapshot_replay,
+               "The learner's checkpoints also hold the replay, so that a resumed run continues with it instead of "
+               "warming up again (large files)");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
