@@ -28,6 +28,7 @@
 #include "common/process/logging.h"
 #include "common/process/stop_signal.h"
 #include "common/status.h"
+#include "common/transport/participant.h"
 #include "common/transport/participant_config.h"
 #include "common/transport/participant_flags.h"
 
@@ -172,9 +173,11 @@ int main(int argc, char** argv) {
   const rqf::Status status = RunActor(flags, app);
   if (!status.ok()) {
     spdlog::error("rqf-actor: {}", status.ToString());
-    spdlog::shutdown();
+    rqf::transport::StopDdsLogging();
+  spdlog::shutdown();
     return rqf::ExitCodeFor(status);
   }
+  rqf::transport::StopDdsLogging();
   spdlog::shutdown();
   return 0;
 }

@@ -21,8 +21,9 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   # the PyTorch reference of the benchmark (with OpenBLAS), reports and plots
   python3 python3-torch python3-numpy python3-matplotlib libopenblas0-pthread
-  # multi-host tests and certificate tooling
-  iproute2 openssl
+  # multi-host tests (namespaces, tc; nftables for packet loss where the kernel has no netem), the
+  # discovery server (fastdds-tools, above), certificate tooling (make-pki.sh uses openssl and python3)
+  iproute2 nftables openssl
 )
 
 missing=()

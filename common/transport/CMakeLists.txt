@@ -9,7 +9,8 @@ add_library(rqf_transport STATIC
   writer.cc
   reader.cc
   participant_flags.cc
-  heartbeat.cc)
+  heartbeat.cc
+  security_check.cc)
 target_link_libraries(rqf_transport PUBLIC rqf_idl spdlog::spdlog PRIVATE fastrtps fastcdr CLI11::CLI11 Threads::Threads)
 target_compile_definitions(rqf_transport PRIVATE RQF_DDS_PROFILES_DIR="${PROJECT_SOURCE_DIR}/deploy/profiles")
 set_target_properties(rqf_transport PROPERTIES POSITION_INDEPENDENT_CODE ON)

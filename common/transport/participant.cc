@@ -18,6 +18,7 @@
 #include <fastdds/dds/log/Log.hpp>
 
 #include "common/transport/dds_core.h"
+#include "common/transport/security_check.h"
 
 #ifndef RQF_DDS_PROFILES_DIR
 #define RQF_DDS_PROFILES_DIR "deploy/profiles"
@@ -41,6 +42,8 @@ constexpr int kMaxDomainId = 232;  // the largest id whose RTPS ports fit in 16 
 class SpdlogConsumer : public dds::LogConsumer {
  public:
   void Consume(const dds::Log::Entry& entry) override {
+    // Fast DDS's log thread can outlive spdlog (spdlog::shutdown() at the end of main drops the loggers).
+    if (spdlog::default_logger_raw() == nullptr) return;
     const char* category = entry.context.category != nullptr ? entry.context.category : "";
     // A full KEEP_ALL writer history is back-pressure working as designed (Writer::Write retries
     // until its timeout and then reports it): not worth a warning per attempt.
@@ -92,6 +95,16 @@ void InitialiseFastDdsOnce() {
     }
   });
 }
+
+}  // namespace
+
+void StopDdsLogging() {
+  dds::Log::Flush();
+  dds::Log::KillThread();
+  dds::Log::ClearConsumers();
+}
+
+namespace {
 
 // Loads an XML profiles file unless this process already did (Fast DDS keeps profiles globally).
 TransportStatus LoadProfilesFileOnce(const std::string& path) {
@@ -227,6 +240,12 @@ TransportStatus Participant::Create(const ParticipantOptions& unresolved, std::u
   dds::DomainParticipantQos qos;
   status = ParticipantQosFromProfile(options, &qos);
   if (!status.ok()) return status;
+  // A secure profile's certificates and signed documents are checked first: Fast DDS says only "Problem
+  // creating RTPSParticipant" about any of their mistakes.
+  if (options.profile.size() > 4 && options.profile.compare(options.profile.size() - 4, 4, ".xml") == 0) {
+    status = CheckSecurityProfile(options.profile);
+    if (!status.ok()) return status;
+  }
   qos.name(options.name);
   if (qos.wire_protocol().participant_id < 0) qos.wire_protocol().participant_id = FreshParticipantId(options.domain_id);
   if (!options.discovery_server.empty()) {

@@ -72,4 +72,8 @@ class Participant {
 // uses them. Exposed so a process can log what it will use.
 ParticipantOptions ResolveParticipantOptions(const ParticipantOptions& options);
 
+// Stops Fast DDS's logging thread and its consumer, which writes to spdlog: call it at the end of main, after
+// the last participant is gone and before spdlog::shutdown(), or the thread may log into a destroyed logger.
+void StopDdsLogging();
+
 }  // namespace rqf::transport

@@ -27,3 +27,20 @@ if(CycloneDDS_FOUND)
 else()
   message(STATUS "Cyclone DDS not found: dds_cyclone_interop_test is not built")
 endif()
+
+# The smoke run across network namespaces joined by veth pairs (learner + discovery server in one, actors
+# in two others), UDP only, also with 10 % packet loss on the actor links. Needs root; skips without it.
+rqf_add_test(NAME multihost_test SOURCES multihost_test.cc child_process.cc LABELS integration TIMEOUT 900)
+target_compile_definitions(multihost_test PRIVATE RQF_LEARNER_BINARY="$<TARGET_FILE:rqf-learner>"
+                           RQF_ACTOR_BINARY="$<TARGET_FILE:rqf-actor>" RQF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(multihost_test rqf-learner rqf-actor)
+
+# The smoke run under DDS-Security on loopback (deploy/security/make-pki.sh's CA, identities, signed
+# governance and permissions): enrolled actors train; actors without a certificate, without permissions or
+# of another CA get nothing into the learner and read no weights.
+# Also the pre-flight check of secure profiles (common/transport/security_check.h).
+rqf_add_test(NAME security_test SOURCES security_test.cc child_process.cc LIBS rqf_transport LABELS integration
+             TIMEOUT 600)
+target_compile_definitions(security_test PRIVATE RQF_LEARNER_BINARY="$<TARGET_FILE:rqf-learner>"
+                           RQF_ACTOR_BINARY="$<TARGET_FILE:rqf-actor>" RQF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(security_test rqf-learner rqf-actor)

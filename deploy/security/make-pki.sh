@@ -1,0 +1,281 @@
+#!/usr/bin/env bash
+# Makes everything a DDS-Security rqf run needs, with openssl only:
+#   OUTDIR/ca.pem, ca.key                  the CA (ECDSA P-256); it signs the identities AND the
+#                                          governance/permissions documents (identity CA = permissions CA)
+#   OUTDIR/<role>.pem, <role>.key          one identity per role (CN=rqf-<role>), signed by the CA
+#   OUTDIR/governance.xml, governance.p7s  the domain rules, S/MIME-signed: encrypt everything, no
+#                                          unauthenticated participant, join access control on
+#   OUTDIR/permissions-<role>.xml / .p7s   what each role may publish and subscribe, S/MIME-signed
+#   OUTDIR/<role>.xml                      a Fast DDS profile (participant "rqf.<role>") for
+#                                          --dds-profile OUTDIR/<role>.xml: UDP only, the learner's host
+#                                          as initial peer, the dds.sec.* properties with file:/// URIs
+#
+# Discovery: a secure run does not use the discovery server. Fast DDS 2.9 cannot run one with security
+# (secure discovery servers came in later releases): with whole-message protection the server aborts
+# (assertion in SecurityManager::encode_rtps_message), without it the clients authenticate but never
+# exchange keys ("Security manager returns an error" for the secure liveliness endpoints, then "No key
+# material yet" forever). The profiles use simple discovery instead, with the learner's
+# host as unicast initial peer (so no multicast is needed across hosts); multicast still works on a LAN.
+# Roles and their permissions (topic names carry the run's prefix, e.g. rqf_smoke/params, hence the
+# leading '*' of each rule):
+#   learner   publish params, control, status; subscribe transitions, episodes, status
+#   actor     publish transitions, episodes, status; subscribe params, control
+#   recorder  subscribe transitions, episodes, params, control, status; publish nothing
+#
+# Usage: deploy/security/make-pki.sh OUTDIR [--learner-host IP] [--deny-role NAME]...
+#                                           [--days N] [--org NAME]
+#   --learner-host IP   the learner host's IPv4 address, the initial peer of every profile (default
+#                       127.0.0.1). Secure processes take discovery from the profile: do not give them
+#                       --discovery-server / RQF_DISCOVERY_SERVER
+#   --deny-role NAME    also makes an identity NAME whose permissions allow nothing (tests, or to enrol a
+#                       host before deciding its role)
+#   --days N            validity of the certificates and permissions (default 365)
+#   --org NAME          the O= of every subject (default rqf)
+# The private keys are written mode 0600. Rerunning on the same OUTDIR replaces everything (a new CA).
+set -euo pipefail
+
+usage() { sed -n '2,33p' "$0"; }
+
+outdir=""
+learner_host="127.0.0.1"
+days=365
+org="rqf"
+deny_roles=()
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --learner-host) learner_host="${2:?--learner-host needs an IPv4 address}"; shift 2 ;;
+    --deny-role) deny_roles+=("${2:?--deny-role needs a name}"); shift 2 ;;
+    --days) days="${2:?--days needs a number}"; shift 2 ;;
+    --org) org="${2:?--org needs a name}"; shift 2 ;;
+    -h|--help) usage; exit 0 ;;
+    -*) echo "make-pki: unknown option '$1' (see --help)" >&2; exit 2 ;;
+    *)
+      if [ -n "$outdir" ]; then echo "make-pki: one OUTDIR only, got '$outdir' and '$1'" >&2; exit 2; fi
+      outdir="$1"; shift ;;
+  esac
+done
+if [ -z "$outdir" ]; then usage >&2; exit 2; fi
+if ! [[ "$learner_host" =~ ^[0-9]+\.[0-9]+\.[0-9]+\.[0-9]+$ ]]; then
+  echo "make-pki: --learner-host must be an IPv4 address like 192.0.2.10, got '$learner_host'" >&2; exit 2
+fi
+if ! [[ "$days" =~ ^[0-9]+$ ]] || [ "$days" -lt 1 ]; then
+  echo "make-pki: --days must be a positive number, got '$days'" >&2; exit 2
+fi
+for name in "${deny_roles[@]}"; do
+  if ! [[ "$name" =~ ^[a-z][a-z0-9_-]*$ ]]; then
+    echo "make-pki: --deny-role name must be lower-case letters, digits, _ or -, got '$name'" >&2; exit 2
+  fi
+done
+command -v openssl >/dev/null || { echo "make-pki: openssl not found (deploy/setup.sh installs it)" >&2; exit 1; }
+
+mkdir -p "$outdir"
+outdir="$(cd "$outdir" && pwd)"  # file:/// URIs must be absolute
+umask 077
+work="$(mktemp -d)"
+trap 'rm -rf "$work"' EXIT
+
+# Validity window of the permissions, UTC, in the schema's dateTime form.
+not_before="$(date -u -d '-1 day' +%Y-%m-%dT%H:%M:%S)"
+not_after="$(date -u -d "+${days} days" +%Y-%m-%dT%H:%M:%S)"
+
+# --- CA --------------------------------------------------------------------------------------------
+# No keyUsage extension: the CA also signs governance and permissions as an S/MIME signer, which a
+# keyCertSign-only CA may not ("unsuitable certificate purpose").
+openssl ecparam -name prime256v1 -genkey -noout -out "$outdir/ca.key"
+openssl req -x509 -new -key "$outdir/ca.key" -sha256 -days "$days" -subj "/C=XX/O=${org}/CN=${org} CA" \
+  -addext "basicConstraints=critical,CA:TRUE" -out "$outdir/ca.pem" 2>/dev/null
+chmod 0644 "$outdir/ca.pem"  # ca.key stays 0600 and belongs on no rqf host: it can enrol anyone
+
+# --- identities -------------------------------------------------------------------------------------
+make_identity() {  # role
+  local role="$1"
+  openssl ecparam -name prime256v1 -genkey -noout -out "$outdir/$role.key"
+  openssl req -new -key "$outdir/$role.key" -subj "/C=XX/O=${org}/CN=rqf-${role}" -out "$work/$role.csr"
+  printf 'basicConstraints=CA:FALSE\nkeyUsage=critical,digitalSignature,keyAgreement\n' >"$work/$role.ext"
+  openssl x509 -req -in "$work/$role.csr" -CA "$outdir/ca.pem" -CAkey "$outdir/ca.key" -CAcreateserial \
+    -CAserial "$work/ca.srl" -days "$days" -sha256 -extfile "$work/$role.ext" -out "$outdir/$role.pem" 2>/dev/null
+  chmod 0644 "$outdir/$role.pem"
+}
+
+# S/MIME-sign an XML document with the CA (the permissions CA of the profiles), text mode as DDS-Security
+# expects.
+sign() {  # in.xml out.p7s
+  openssl smime -sign -in "$1" -text -out "$2" -signer "$outdir/ca.pem" -inkey "$outdir/ca.key"
+  chmod 0644 "$1" "$2"
+}
+
+# --- governance ------------------------------------------------------------------------------------
+cat >"$outdir/governance.xml" <<EOF
+<?xml version="1.0" encoding="UTF-8"?>
+<!-- rqf domain governance: only authenticated participants whose permissions admit them join; all
+     traffic (discovery, liveliness, whole RTPS messages, topic metadata and data) is encrypted. -->
+<dds xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance"
+     xsi:noNamespaceSchemaLocation="http://www.omg.org/spec/DDS-SECURITY/20170901/omg_shared_ca_governance.xsd">
+  <domain_access_rules>
+    <domain_rule>
+      <domains><id_range><min>0</min><max>232</max></id_range></domains>
+      <allow_unauthenticated_participants>false</allow_unauthenticated_participants>
+      <enable_join_access_control>true</enable_join_access_control>
+      <discovery_protection_kind>ENCRYPT</discovery_protection_kind>
+      <liveliness_protection_kind>ENCRYPT</liveliness_protection_kind>
+      <rtps_protection_kind>ENCRYPT</rtps_protection_kind>
+      <topic_access_rules>
+        <topic_rule>
+          <topic_expression>*</topic_expression>
+          <enable_discovery_protection>true</enable_discovery_protection>
+          <enable_liveliness_protection>true</enable_liveliness_protection>
+          <enable_read_access_control>true</enable_read_access_control>
+          <enable_write_access_control>true</enable_write_access_control>
+          <metadata_protection_kind>ENCRYPT</metadata_protection_kind>
+          <data_protection_kind>ENCRYPT</data_protection_kind>
+        </topic_rule>
+      </topic_access_rules>
+    </domain_rule>
+  </domain_access_rules>
+</dds>
+EOF
+sign "$outdir/governance.xml" "$outdir/governance.p7s"
+
+# --- permissions -----------------------------------------------------------------------------------
+topics_xml() {  # kind topic...   ->  <publish>/<subscribe> block, or nothing without topics
+  local kind="$1"; shift
+  [ $# -eq 0 ] && return 0
+  printf '        <%s>\n          <topics>\n' "$kind"
+  local t
+  for t in "$@"; do printf '            <topic>%s</topic>\n' "$t"; done
+  printf '          </topics>\n        </%s>\n' "$kind"
+}
+
+# The subject exactly as the certificate has it, in RFC 2253 order (CN first): Fast DDS compares the two
+# and a mismatch fails participant creation with no hint why.
+subject_of() { openssl x509 -in "$1" -noout -subject -nameopt RFC2253 | sed 's/^subject=//'; }
+
+make_permissions() {  # role "publish topics" "subscribe topics"
+  local role="$1" pub="$2" sub="$3" rules
+  local -
+  set -f  # the topic patterns ('*params') are words to split, not globs to expand
+  # shellcheck disable=SC2086
+  rules="$(topics_xml publish $pub; topics_xml subscribe $sub)"  # empty: no allow rule, nothing admitted
+  {
+    cat <<EOF
+<?xml version="1.0" encoding="UTF-8"?>
+<!-- rqf permissions of role '$role' (subject from $role.pem). -->
+<dds xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance"
+     xsi:noNamespaceSchemaLocation="http://www.omg.org/spec/DDS-SECURITY/20170901/omg_shared_ca_permissions.xsd">
+  <permissions>
+    <grant name="rqf-$role">
+      <subject_name>$(subject_of "$outdir/$role.pem")</subject_name>
+      <validity>
+        <not_before>$not_before</not_before>
+        <not_after>$not_after</not_after>
+      </validity>
+EOF
+    if [ -n "$rules" ]; then
+      printf '      <allow_rule>\n        <domains><id_range><min>0</min><max>232</max></id_range></domains>\n'
+      printf '%s\n' "$rules"
+      printf '      </allow_rule>\n'
+    fi
+    cat <<EOF
+      <default>DENY</default>
+    </grant>
+  </permissions>
+</dds>
+EOF
+  } >"$outdir/permissions-$role.xml"
+  sign "$outdir/permissions-$role.xml" "$outdir/permissions-$role.p7s"
+}
+
+# --- Fast DDS profiles -----------------------------------------------------------------------------
+security_properties() {  # role
+  local role="$1" p
+  for p in \
+    "dds.sec.auth.plugin|builtin.PKI-DH" \
+    "dds.sec.auth.builtin.PKI-DH.identity_ca|file://$outdir/ca.pem" \
+    "dds.sec.auth.builtin.PKI-DH.identity_certificate|file://$outdir/$role.pem" \
+    "dds.sec.auth.builtin.PKI-DH.private_key|file://$outdir/$role.key" \
+    "dds.sec.access.plugin|builtin.Access-Permissions" \
+    "dds.sec.access.builtin.Access-Permissions.permissions_ca|file://$outdir/ca.pem" \
+    "dds.sec.access.builtin.Access-Permissions.governance|file://$outdir/governance.p7s" \
+    "dds.sec.access.builtin.Access-Permissions.permissions|file://$outdir/permissions-$role.p7s" \
+    "dds.sec.crypto.plugin|builtin.AES-GCM-GMAC"; do
+    printf '            <property><name>%s</name><value>%s</value></property>\n' "${p%%|*}" "${p#*|}"
+  done
+}
+
+# UDP only, as deploy/profiles/multihost.xml, but with 16 KiB messages instead of 1472 bytes: the
+# authentication handshake carries the identity certificate and the signed permissions (~4 KB) in one
+# message that the builtin stateless writer cannot fragment, and with 1472 bytes Fast DDS fails it
+# ("Cannot serialize ParticipantGenericMessage") and no participant ever authenticates. Each 16 KiB
+# datagram is ~11 IP fragments on a 1500-byte MTU link: a lossy link costs more repairs than without
+# security.
+transport_xml() {
+  cat <<EOF
+    <transport_descriptors>
+      <transport_descriptor>
+        <transport_id>rqf.secure.udp</transport_id>
+        <type>UDPv4</type>
+        <maxMessageSize>16384</maxMessageSize>
+        <sendBufferSize>16777216</sendBufferSize>
+        <receiveBufferSize>16777216</receiveBufferSize>
+      </transport_descriptor>
+    </transport_descriptors>
+EOF
+}
+
+make_client_profile() {  # role
+  local role="$1"
+  cat >"$outdir/$role.xml" <<EOF
+<?xml version="1.0" encoding="UTF-8" ?>
+<!-- rqf secure profile of role '$role' (made by deploy/security/make-pki.sh): UDP only, simple
+     discovery with the learner's host $learner_host as initial peer, DDS-Security with the files of
+     $outdir. Use: --dds-profile $outdir/$role.xml, WITHOUT --discovery-server. -->
+<dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <profiles>
+$(transport_xml)
+    <participant profile_name="rqf.$role">
+      <rtps>
+        <useBuiltinTransports>false</useBuiltinTransports>
+        <userTransports><transport_id>rqf.secure.udp</transport_id></userTransports>
+        <sendSocketBufferSize>16777216</sendSocketBufferSize>
+        <listenSocketBufferSize>16777216</listenSocketBufferSize>
+        <builtin>
+          <discovery_config>
+            <discoveryProtocol>SIMPLE</discoveryProtocol>
+            <leaseDuration><sec>10</sec></leaseDuration>
+            <leaseAnnouncement><sec>2</sec></leaseAnnouncement>
+          </discovery_config>
+          <!-- The learner's host: every process announces itself there by unicast (the well-known
+               discovery ports of the domain); the learner answers at the address each one announces. -->
+          <initialPeersList>
+            <locator><udpv4><address>$learner_host</address></udpv4></locator>
+          </initialPeersList>
+        </builtin>
+        <propertiesPolicy>
+          <properties>
+$(security_properties "$role")
+          </properties>
+        </propertiesPolicy>
+      </rtps>
+    </participant>
+  </profiles>
+</dds>
+EOF
+  chmod 0644 "$outdir/$role.xml"
+}
+
+
+for role in learner actor recorder "${deny_roles[@]}"; do make_identity "$role"; done
+
+make_permissions learner "*params *control *status" "*transitions *episodes *status"
+make_permissions actor "*transitions *episodes *status" "*params *control"
+make_permissions recorder "" "*transitions *episodes *params *control *status"
+for name in "${deny_roles[@]}"; do make_permissions "$name" "" ""; done
+for role in learner actor recorder "${deny_roles[@]}"; do make_client_profile "$role"; done
+
+# Every identity must verify against the CA, every document against its signature.
+for role in learner actor recorder "${deny_roles[@]}"; do
+  openssl verify -CAfile "$outdir/ca.pem" "$outdir/$role.pem" >/dev/null
+  openssl smime -verify -in "$outdir/permissions-$role.p7s" -CAfile "$outdir/ca.pem" -out /dev/null 2>/dev/null
+done
+openssl smime -verify -in "$outdir/governance.p7s" -CAfile "$outdir/ca.pem" -out /dev/null 2>/dev/null
+echo "make-pki: wrote CA, identities (learner actor recorder ${deny_roles[*]}), signed governance and permissions, and profiles to $outdir"
