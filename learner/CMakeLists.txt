@@ -44,4 +44,4 @@ add_library(rqf_learner_process STATIC
 target_link_libraries(rqf_learner_process PUBLIC rqf_learner_engine rqf_transport rqf_transport_config rqf_atomic_file spdlog::spdlog)
 
 add_executable(rqf-learner learner_main.cc)
-target_link_libraries(rqf-learner PRIVATE rqf_learner_process rqf_config CLI11::CLI11 Threads::Threads)
+target_link_libraries(rqf-learner PRIVATE rqf_learner_process rqf_config rqf_process CLI11::CLI11 Threads::Threads)

@@ -13,7 +13,6 @@
 
 #include <atomic>
 #include <chrono>
-#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -21,27 +20,25 @@
 #include <thread>
 #include <vector>
 
-#include <spdlog/sinks/basic_file_sink.h>
-#include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
 
 #include "common/config/config_flags.h"
 #include "common/config/config_hash.h"
 #include "common/config/config_loader.h"
+#include "common/process/json_line.h"
+#include "common/process/logging.h"
+#include "common/process/stop_signal.h"
 #include "common/status.h"
 #include "common/transport/participant_flags.h"
 #include "learner/learner_engine.h"
 #include "learner/learner_process.h"
 #include "learner/run_identity.h"
 #include "learner/weights_hash.h"
+#include "common/transport/participant.h"
 #include "common/transport/participant_config.h"
 
 namespace {
-
-volatile std::sig_atomic_t g_signal = 0;
-
-void OnSignal(int signal) { g_signal = signal; }
 
 struct Flags {
   rqf::ConfigFlags config;
@@ -56,55 +53,17 @@ struct Flags {
   int log_period_ms = 5000;
 };
 
-// A log to stderr now; the run directory's file is added once it is known.
-void SetUpStderrLogging(spdlog::level::level_enum level) {
-  auto logger = std::make_shared<spdlog::logger>("rqf-learner",
-                                                 std::make_shared<spdlog::sinks::stderr_color_sink_mt>());
-  logger->set_level(level);
-  logger->set_pattern("[%Y-%m-%d %H:%M:%S.%e] [%^%l%$] %v");
-  logger->flush_on(spdlog::level::info);
-  spdlog::set_default_logger(logger);
-}
-
-rqf::Status AddFileLogging(const std::filesystem::path& file) {
-  try {
-    auto sink = std::make_shared<spdlog::sinks::basic_file_sink_mt>(file.string(), /*truncate=*/false);
-    sink->set_pattern("[%Y-%m-%d %H:%M:%S.%e] [%l] [%t] %v");
-    spdlog::default_logger()->sinks().push_back(sink);
-  } catch (const spdlog::spdlog_ex& e) {
-    return rqf::IoError("cannot open the log file " + file.string() + ": " + e.what());
-  }
-  return rqf::Status::Ok();
-}
-
-std::string JsonEscape(const std::string& text) {
-  std::string out;
-  for (char c : text) {
-    if (c == '"' || c == '\\') {
-      out += '\\';
-      out += c;
-    } else if (static_cast<unsigned char>(c) < 0x20) {
-      char buffer[8];
-      std::snprintf(buffer, sizeof(buffer), "\\u%04x", c);
-      out += buffer;
-    } else {
-      out += c;
-    }
-  }
-  return out;
-}
-
 void PrintFinalLine(const rqf::LearnerProcessSummary& s, uint64_t weights_hash) {
   std::string rejected = "{";
   for (const auto& [reason, count] : s.stats.rejected_by_reason) {
     if (rejected.size() > 1) rejected += ',';
-    rejected += "\"" + JsonEscape(reason) + "\":" + std::to_string(count);
+    rejected += "\"" + rqf::JsonEscape(reason) + "\":" + std::to_string(count);
   }
   rejected += "}";
   std::string episodes_rejected = "{";
   for (const auto& [reason, count] : s.stats.episodes_rejected) {
     if (episodes_rejected.size() > 1) episodes_rejected += ',';
-    episodes_rejected += "\"" + JsonEscape(reason) + "\":" + std::to_string(count);
+    episodes_rejected += "\"" + rqf::JsonEscape(reason) + "\":" + std::to_string(count);
   }
   episodes_rejected += "}";
   std::printf(
@@ -157,7 +116,7 @@ rqf::Status RunLearner(const Flags& flags, const CLI::App& app) {
   std::filesystem::create_directories(run_dir, error);
   if (error)
     return rqf::IoError("cannot create the run directory " + run_dir.string() + ": " + error.message());
-  RQF_RETURN_IF_ERROR(AddFileLogging(run_dir / "learner.log"));
+  RQF_RETURN_IF_ERROR(rqf::AddLogFile(run_dir / "learner.log"));
   spdlog::info("rqf-learner: {} run '{}' in {} (config {}, hash {})", flags.resume ? "resuming" : "starting",
                run_id, run_dir.string(), config_flags.config_path,
                rqf::ConfigHashHex(rqf::ConfigHash(config)));
@@ -189,11 +148,7 @@ rqf::Status RunLearner(const Flags& flags, const CLI::App& app) {
   // The DDS options: the config's transport section, each flag given on the command line overriding it.
   rqf::transport::ParticipantOptions dds =
       rqf::ParticipantOptionsFromConfig(config.transport(), "rqf-learner");
-  if (app.count("--dds-domain") > 0) dds.domain_id = flags.dds.domain_id;
-  if (app.count("--dds-prefix") > 0) dds.topic_prefix = flags.dds.topic_prefix;
-  if (app.count("--dds-profile") > 0) dds.profile = flags.dds.profile;
-  if (app.count("--dds-profiles-dir") > 0) dds.profiles_dir = flags.dds.profiles_dir;
-  if (app.count("--discovery-server") > 0) dds.discovery_server = flags.dds.discovery_server;
+  rqf::transport::OverrideFromGivenFlags(app, flags.dds, &dds);
 
   rqf::LearnerProcessOptions process_options;
   process_options.control_period = std::chrono::milliseconds(flags.control_period_ms);
@@ -204,16 +159,16 @@ rqf::Status RunLearner(const Flags& flags, const CLI::App& app) {
       "{\"event\":\"ready\",\"run_id\":\"%s\",\"config_hash\":\"%s\",\"domain_id\":%d,\"topic_prefix\":\"%"
       "s\","
       "\"run_dir\":\"%s\",\"pid\":%d}\n",
-      JsonEscape(run_id).c_str(), rqf::ConfigHashHex(engine->config_hash()).c_str(), dds.domain_id,
-      JsonEscape(dds.topic_prefix).c_str(), JsonEscape(run_dir.string()).c_str(), int(getpid()));
+      rqf::JsonEscape(run_id).c_str(), rqf::ConfigHashHex(engine->config_hash()).c_str(), dds.domain_id,
+      rqf::JsonEscape(dds.topic_prefix).c_str(), rqf::JsonEscape(run_dir.string()).c_str(), int(getpid()));
   std::fflush(stdout);
 
   // The signal flag is forwarded to the process by a watcher thread (a handler may only set a flag).
   std::atomic<bool> finished{false};
   std::thread watcher([&] {
     while (!finished.load()) {
-      if (g_signal != 0) {
-        spdlog::info("rqf-learner: received signal {}", int(g_signal));
+      if (rqf::StopSignal() != 0) {
+        spdlog::info("rqf-learner: received signal {}", rqf::StopSignal());
         process->RequestStop();
         return;
       }
@@ -266,20 +221,17 @@ int main(int argc, char** argv) {
     const int code = app.exit(e);
     return code == 0 ? 0 : 2;
   }
-  SetUpStderrLogging(spdlog::level::from_str(flags.log_level));
-
-  struct sigaction action {};
-  action.sa_handler = OnSignal;
-  sigemptyset(&action.sa_mask);
-  sigaction(SIGINT, &action, nullptr);
-  sigaction(SIGTERM, &action, nullptr);
+  rqf::SetUpProcessLogging("rqf-learner", spdlog::level::from_str(flags.log_level));
+  rqf::InstallStopSignalHandlers();
 
   const rqf::Status status = RunLearner(flags, app);
   if (!status.ok()) {
     spdlog::error("rqf-learner: {}", status.ToString());
-    spdlog::shutdown();
+    rqf::transport::StopDdsLogging();
+  spdlog::shutdown();
     return rqf::ExitCodeFor(status);
   }
+  rqf::transport::StopDdsLogging();
   spdlog::shutdown();
   return 0;
 }

@@ -35,6 +35,7 @@
 #include "idl/params.h"
 #include "idl/transition_batch.h"
 #include "tests/integration/child_process.h"
+#include "tests/integration/json_fields.h"
 
 #ifndef RQF_LEARNER_BINARY
 #error "RQF_LEARNER_BINARY must name the rqf-learner executable"
@@ -45,6 +46,10 @@
 
 namespace rqf {
 namespace {
+
+using json_fields::JsonInt;
+using json_fields::JsonObject;
+using json_fields::JsonString;
 
 using std::chrono::milliseconds;
 using std::chrono::seconds;
@@ -81,29 +86,6 @@ std::vector<std::string> TinyOverrides() {
 }
 
 std::string SmokeConfigPath() { return std::string(RQF_SOURCE_DIR) + "/configs/smoke.textproto"; }
-
-// The integer after "key": in a one-line JSON object, or nullopt.
-std::optional<long long> JsonInt(const std::string& line, const std::string& key) {
-  const std::string needle = "\"" + key + "\":";
-  const size_t at = line.find(needle);
-  if (at == std::string::npos) return std::nullopt;
-  return std::strtoll(line.c_str() + at + needle.size(), nullptr, 10);
-}
-// The object after "key": in a one-line JSON object, e.g. "{\"a\":1}", or "".
-std::string JsonObject(const std::string& line, const std::string& key) {
-  const std::string needle = "\"" + key + "\":{";
-  const size_t at = line.find(needle);
-  if (at == std::string::npos) return "";
-  const size_t start = at + needle.size() - 1;
-  return line.substr(start, line.find('}', start) - start + 1);
-}
-std::string JsonString(const std::string& line, const std::string& key) {
-  const std::string needle = "\"" + key + "\":\"";
-  const size_t at = line.find(needle);
-  if (at == std::string::npos) return "";
-  const size_t start = at + needle.size();
-  return line.substr(start, line.find('"', start) - start);
-}
 
 // Rows of a CSV file (header excluded), each split at commas.
 std::vector<std::vector<std::string>> ReadCsv(const std::filesystem::path& path,

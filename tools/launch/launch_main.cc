@@ -25,6 +25,7 @@
 #include "common/process/logging.h"
 #include "common/process/stop_signal.h"
 #include "common/status.h"
+#include "common/transport/participant.h"
 #include "common/transport/participant_config.h"
 #include "common/transport/participant_flags.h"
 #include "learner/run_identity.h"
@@ -213,6 +214,7 @@ int main(int argc, char** argv) {
     }
     PrintFinalLine(summary, status);
   }
+  rqf::transport::StopDdsLogging();
   spdlog::shutdown();
   return status.ok() ? 0 : rqf::ExitCodeFor(status);
 }

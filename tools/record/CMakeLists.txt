@@ -11,5 +11,5 @@ add_library(rqf_recording STATIC
 target_link_libraries(rqf_recording PUBLIC rqf_schemas rqf_idl)
 
 add_executable(rqf-record record_main.cc)
-target_link_libraries(rqf-record PRIVATE rqf_recording rqf_transport_config rqf_config CLI11::CLI11
+target_link_libraries(rqf-record PRIVATE rqf_process rqf_recording rqf_transport_config rqf_config CLI11::CLI11
                       spdlog::spdlog Threads::Threads)

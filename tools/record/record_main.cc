@@ -39,14 +39,17 @@
 #include <string>
 #include <vector>
 
-#include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
 
 #include "common/config/config_flags.h"
 #include "common/config/config_hash.h"
 #include "common/config/config_loader.h"
+#include "common/process/json_line.h"
+#include "common/process/logging.h"
+#include "common/process/stop_signal.h"
 #include "common/status.h"
+#include "common/transport/status_conversion.h"
 #include "common/transport/participant.h"
 #include "common/transport/participant_config.h"
 #include "common/transport/participant_flags.h"
@@ -63,10 +66,6 @@ namespace {
 using Clock = std::chrono::steady_clock;
 using std::chrono::milliseconds;
 
-volatile std::sig_atomic_t g_signal = 0;
-
-void OnSignal(int signal) { g_signal = signal; }
-
 struct Flags {
   rqf::ConfigFlags config;
   rqf::transport::ParticipantOptions dds;
@@ -80,32 +79,6 @@ struct Flags {
   int flush_interval_ms = 1000;
   std::string log_level = "info";
 };
-
-rqf::Status FromTransport(const rqf::transport::TransportStatus& status, const std::string& what) {
-  if (status.ok()) return rqf::Status::Ok();
-  rqf::StatusCode code = rqf::StatusCode::kInternal;
-  if (status.code() == rqf::transport::TransportCode::kInvalidArgument)
-    code = rqf::StatusCode::kInvalidArgument;
-  if (status.code() == rqf::transport::TransportCode::kNotFound) code = rqf::StatusCode::kNotFound;
-  return rqf::Status(code, what + ": " + status.ToString());
-}
-
-std::string JsonEscape(const std::string& text) {
-  std::string out;
-  for (char c : text) {
-    if (c == '"' || c == '\\') {
-      out += '\\';
-      out += c;
-    } else if (static_cast<unsigned char>(c) < 0x20) {
-      char buffer[8];
-      std::snprintf(buffer, sizeof(buffer), "\\u%04x", c);
-      out += buffer;
-    } else {
-      out += c;
-    }
-  }
-  return out;
-}
 
 // What was recorded, for the progress lines and the final line.
 struct Counts {
@@ -126,14 +99,14 @@ class Recorder {
 
   rqf::Status Subscribe() {
     RQF_RETURN_IF_ERROR(
-        FromTransport(rqf::transport::Participant::Create(dds_, &participant_), "joining the DDS domain"));
+        rqf::transport::ToStatus(rqf::transport::Participant::Create(dds_, &participant_), "joining the DDS domain"));
     RQF_RETURN_IF_ERROR(
-        FromTransport(rqf::transport::Reader<rqf::TransitionBatch>::Create(*participant_, &transitions_),
+        rqf::transport::ToStatus(rqf::transport::Reader<rqf::TransitionBatch>::Create(*participant_, &transitions_),
                       "creating the transitions reader"));
     RQF_RETURN_IF_ERROR(
-        FromTransport(rqf::transport::Reader<rqf::EpisodeReport>::Create(*participant_, &episodes_),
+        rqf::transport::ToStatus(rqf::transport::Reader<rqf::EpisodeReport>::Create(*participant_, &episodes_),
                       "creating the episodes reader"));
-    RQF_RETURN_IF_ERROR(FromTransport(rqf::transport::Reader<rqf::Control>::Create(*participant_, &control_),
+    RQF_RETURN_IF_ERROR(rqf::transport::ToStatus(rqf::transport::Reader<rqf::Control>::Create(*participant_, &control_),
                                       "creating the control reader"));
     return rqf::Status::Ok();
   }
@@ -146,8 +119,8 @@ class Recorder {
     std::optional<Clock::time_point> stop_seen_at;
     Clock::time_point last_sample = Clock::now();
     while (true) {
-      if (g_signal != 0) {
-        spdlog::info("rqf-record: received signal {}", int(g_signal));
+      if (rqf::StopSignal() != 0) {
+        spdlog::info("rqf-record: received signal {}", rqf::StopSignal());
         break;
       }
       bool any = false;
@@ -207,7 +180,7 @@ class Recorder {
         "\"episodes\":%lld,\"controls\":%lld,\"bytes\":%llu,\"seconds\":%.3f,\"path\":\"%s\"}\n",
         writer_ && writer_->closed() ? "true" : "false", (long long)counts_.records(),
         (long long)counts_.transitions, (long long)counts_.env_steps, (long long)counts_.episodes,
-        (long long)counts_.controls, (unsigned long long)bytes, seconds, JsonEscape(flags_.out).c_str());
+        (long long)counts_.controls, (unsigned long long)bytes, seconds, rqf::JsonEscape(flags_.out).c_str());
     std::fflush(stdout);
     if (writer_ == nullptr) return;
     spdlog::info("rqf-record: {} records, {:.2f} MB in {:.1f} s ({:.1f} records/s, {:.3f} MB/s) -> {}{}",
@@ -328,16 +301,12 @@ rqf::Status RunRecord(const Flags& flags, const CLI::App& app) {
 
   rqf::transport::ParticipantOptions dds =
       rqf::ParticipantOptionsFromConfig(config.transport(), "rqf-record");
-  if (app.count("--dds-domain") > 0) dds.domain_id = flags.dds.domain_id;
-  if (app.count("--dds-prefix") > 0) dds.topic_prefix = flags.dds.topic_prefix;
-  if (app.count("--dds-profile") > 0) dds.profile = flags.dds.profile;
-  if (app.count("--dds-profiles-dir") > 0) dds.profiles_dir = flags.dds.profiles_dir;
-  if (app.count("--discovery-server") > 0) dds.discovery_server = flags.dds.discovery_server;
+  rqf::transport::OverrideFromGivenFlags(app, flags.dds, &dds);
 
   Recorder recorder(flags, std::move(config), dds);
   RQF_RETURN_IF_ERROR(recorder.Subscribe());
   std::printf("{\"event\":\"ready\",\"domain_id\":%d,\"topic_prefix\":\"%s\",\"out\":\"%s\",\"pid\":%d}\n",
-              dds.domain_id, JsonEscape(dds.topic_prefix).c_str(), JsonEscape(flags.out).c_str(),
+              dds.domain_id, rqf::JsonEscape(dds.topic_prefix).c_str(), rqf::JsonEscape(flags.out).c_str(),
               int(getpid()));
   std::fflush(stdout);
   const rqf::Status status = recorder.Run();
@@ -380,24 +349,17 @@ int main(int argc, char** argv) {
     const int code = app.exit(e);
     return code == 0 ? 0 : 2;
   }
-  auto logger =
-      std::make_shared<spdlog::logger>("rqf-record", std::make_shared<spdlog::sinks::stderr_color_sink_mt>());
-  logger->set_level(spdlog::level::from_str(flags.log_level));
-  logger->set_pattern("[%Y-%m-%d %H:%M:%S.%e] [%^%l%$] %v");
-  spdlog::set_default_logger(logger);
-
-  struct sigaction action {};
-  action.sa_handler = OnSignal;
-  sigemptyset(&action.sa_mask);
-  sigaction(SIGINT, &action, nullptr);
-  sigaction(SIGTERM, &action, nullptr);
+  rqf::SetUpProcessLogging("rqf-record", spdlog::level::from_str(flags.log_level));
+  rqf::InstallStopSignalHandlers();
 
   const rqf::Status status = RunRecord(flags, app);
   if (!status.ok()) {
     spdlog::error("rqf-record: {}", status.ToString());
-    spdlog::shutdown();
+    rqf::transport::StopDdsLogging();
+  spdlog::shutdown();
     return rqf::ExitCodeFor(status);
   }
+  rqf::transport::StopDdsLogging();
   spdlog::shutdown();
   return 0;
 }

@@ -4,5 +4,5 @@ add_library(rqf_replay STATIC offline_replay.cc)
 target_link_libraries(rqf_replay PUBLIC rqf_recording rqf_learner_engine)
 
 add_executable(rqf-replay replay_main.cc)
-target_link_libraries(rqf-replay PRIVATE rqf_replay rqf_transport_config rqf_config CLI11::CLI11 spdlog::spdlog
+target_link_libraries(rqf-replay PRIVATE rqf_process rqf_replay rqf_transport_config rqf_config CLI11::CLI11 spdlog::spdlog
                       Threads::Threads)

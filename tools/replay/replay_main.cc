@@ -33,14 +33,17 @@
 #include <thread>
 #include <vector>
 
-#include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
 
 #include "common/blas_threads.h"
 #include "common/config/config_hash.h"
 #include "common/config/config_validator.h"
+#include "common/process/json_line.h"
+#include "common/process/logging.h"
+#include "common/process/stop_signal.h"
 #include "common/status.h"
+#include "common/transport/status_conversion.h"
 #include "common/transport/participant.h"
 #include "common/transport/participant_config.h"
 #include "common/transport/participant_flags.h"
@@ -59,10 +62,6 @@ using Clock = std::chrono::steady_clock;
 using std::chrono::milliseconds;
 using std::chrono::seconds;
 
-volatile std::sig_atomic_t g_signal = 0;
-
-void OnSignal(int signal) { g_signal = signal; }
-
 struct Flags {
   std::string in;
   std::string mode = "offline";
@@ -75,15 +74,6 @@ struct Flags {
   int update_threads = 1;
   std::string log_level = "info";
 };
-
-rqf::Status FromTransport(const rqf::transport::TransportStatus& status, const std::string& what) {
-  if (status.ok()) return rqf::Status::Ok();
-  rqf::StatusCode code = rqf::StatusCode::kInternal;
-  if (status.code() == rqf::transport::TransportCode::kInvalidArgument)
-    code = rqf::StatusCode::kInvalidArgument;
-  if (status.code() == rqf::transport::TransportCode::kNotFound) code = rqf::StatusCode::kNotFound;
-  return rqf::Status(code, what + ": " + status.ToString());
-}
 
 std::string JsonMap(const std::map<std::string, int64_t>& counts) {
   std::string out = "{";
@@ -140,8 +130,8 @@ rqf::Status WriteWithBackPressure(rqf::transport::Writer<T>* writer, const T& sa
   while (true) {
     const rqf::transport::TransportStatus status = writer->Write(sample, milliseconds(100));
     if (status.ok()) return rqf::Status::Ok();
-    if (!status.IsTimeout()) return FromTransport(status, "writing to " + writer->topic_name());
-    if (g_signal != 0)
+    if (!status.IsTimeout()) return rqf::transport::ToStatus(status, "writing to " + writer->topic_name());
+    if (rqf::StopSignal() != 0)
       return rqf::FailedPreconditionError("interrupted while writing to " + writer->topic_name());
     if (Clock::now() >= deadline) {
       return rqf::FailedPreconditionError("the learner took nothing from " + writer->topic_name() + " for " +
@@ -154,36 +144,32 @@ rqf::Status ReplayDds(const Flags& flags, const CLI::App& app, rqf::RecordingRea
   const rqf::recording::RecordingHeader& header = reader->header();
   rqf::transport::ParticipantOptions dds =
       rqf::ParticipantOptionsFromConfig(header.config().transport(), "rqf-replay");
-  if (app.count("--dds-domain") > 0) dds.domain_id = flags.dds.domain_id;
-  if (app.count("--dds-prefix") > 0) dds.topic_prefix = flags.dds.topic_prefix;
-  if (app.count("--dds-profile") > 0) dds.profile = flags.dds.profile;
-  if (app.count("--dds-profiles-dir") > 0) dds.profiles_dir = flags.dds.profiles_dir;
-  if (app.count("--discovery-server") > 0) dds.discovery_server = flags.dds.discovery_server;
+  rqf::transport::OverrideFromGivenFlags(app, flags.dds, &dds);
 
   std::unique_ptr<rqf::transport::Participant> participant;
   RQF_RETURN_IF_ERROR(
-      FromTransport(rqf::transport::Participant::Create(dds, &participant), "joining the DDS domain"));
+      rqf::transport::ToStatus(rqf::transport::Participant::Create(dds, &participant), "joining the DDS domain"));
   std::unique_ptr<rqf::transport::Writer<rqf::TransitionBatch>> transitions;
   std::unique_ptr<rqf::transport::Writer<rqf::EpisodeReport>> episodes;
   RQF_RETURN_IF_ERROR(
-      FromTransport(rqf::transport::Writer<rqf::TransitionBatch>::Create(*participant, &transitions),
+      rqf::transport::ToStatus(rqf::transport::Writer<rqf::TransitionBatch>::Create(*participant, &transitions),
                     "creating the transitions writer"));
   RQF_RETURN_IF_ERROR(
-      FromTransport(rqf::transport::Writer<rqf::EpisodeReport>::Create(*participant, &episodes),
+      rqf::transport::ToStatus(rqf::transport::Writer<rqf::EpisodeReport>::Create(*participant, &episodes),
                     "creating the episodes writer"));
   spdlog::info("rqf-replay: waiting up to {} s for a learner on {}", flags.wait_s, transitions->topic_name());
-  RQF_RETURN_IF_ERROR(FromTransport(transitions->WaitForMatchedReaders(1, seconds(flags.wait_s)),
+  RQF_RETURN_IF_ERROR(rqf::transport::ToStatus(transitions->WaitForMatchedReaders(1, seconds(flags.wait_s)),
                                     "waiting for a reader of " + transitions->topic_name()));
-  RQF_RETURN_IF_ERROR(FromTransport(episodes->WaitForMatchedReaders(1, seconds(flags.wait_s)),
+  RQF_RETURN_IF_ERROR(rqf::transport::ToStatus(episodes->WaitForMatchedReaders(1, seconds(flags.wait_s)),
                                     "waiting for a reader of " + episodes->topic_name()));
 
   std::string target_run = header.run_id();
   if (flags.retarget_run) {
     std::unique_ptr<rqf::transport::Reader<rqf::Control>> control;
-    RQF_RETURN_IF_ERROR(FromTransport(rqf::transport::Reader<rqf::Control>::Create(*participant, &control),
+    RQF_RETURN_IF_ERROR(rqf::transport::ToStatus(rqf::transport::Reader<rqf::Control>::Create(*participant, &control),
                                       "creating the control reader"));
     std::vector<rqf::Control> controls;
-    RQF_RETURN_IF_ERROR(FromTransport(control->Take(1, seconds(flags.wait_s), &controls),
+    RQF_RETURN_IF_ERROR(rqf::transport::ToStatus(control->Take(1, seconds(flags.wait_s), &controls),
                                       "waiting for the learner's control state"));
     target_run = controls.front().run_id();
     spdlog::info("rqf-replay: samples of run '{}' are replayed as run '{}'", header.run_id(), target_run);
@@ -202,7 +188,7 @@ rqf::Status ReplayDds(const Flags& flags, const CLI::App& app, rqf::RecordingRea
     const auto deadline = Clock::now() + seconds(flags.wait_s);
     std::vector<rqf::Control> controls;
     while (!latest || !done(*latest)) {
-      if (g_signal != 0) return rqf::FailedPreconditionError(std::string("interrupted while waiting for ") + what);
+      if (rqf::StopSignal() != 0) return rqf::FailedPreconditionError(std::string("interrupted while waiting for ") + what);
       if (Clock::now() >= deadline) {
         return rqf::FailedPreconditionError(std::string("the learner's control state did not show ") + what +
                                             " within " + std::to_string(flags.wait_s) + " s");
@@ -215,7 +201,7 @@ rqf::Status ReplayDds(const Flags& flags, const CLI::App& app, rqf::RecordingRea
     return rqf::Status::Ok();
   };
   if (lockstep) {
-    RQF_RETURN_IF_ERROR(FromTransport(rqf::transport::Reader<rqf::Control>::Create(*participant, &control_reader),
+    RQF_RETURN_IF_ERROR(rqf::transport::ToStatus(rqf::transport::Reader<rqf::Control>::Create(*participant, &control_reader),
                                       "creating the control reader"));
     RQF_RETURN_IF_ERROR(wait_for_learner("a control state", [](const rqf::Control&) { return true; }));
     // A fresh learner starts from 0, a resumed one from its checkpoint.
@@ -227,7 +213,7 @@ rqf::Status ReplayDds(const Flags& flags, const CLI::App& app, rqf::RecordingRea
   int64_t records = 0, batches = 0, reports = 0, controls_skipped = 0;
   rqf::recording::Record record;
   while (true) {
-    if (g_signal != 0)
+    if (rqf::StopSignal() != 0)
       return rqf::FailedPreconditionError("interrupted after " + std::to_string(records) + " records");
     RQF_ASSIGN_OR_RETURN(const bool more, reader->Next(&record));
     if (!more) break;
@@ -266,9 +252,9 @@ rqf::Status ReplayDds(const Flags& flags, const CLI::App& app, rqf::RecordingRea
       }
     }
   }
-  RQF_RETURN_IF_ERROR(FromTransport(transitions->WaitForAcknowledgments(seconds(flags.wait_s)),
+  RQF_RETURN_IF_ERROR(rqf::transport::ToStatus(transitions->WaitForAcknowledgments(seconds(flags.wait_s)),
                                     "waiting for the learner to acknowledge the transitions"));
-  RQF_RETURN_IF_ERROR(FromTransport(episodes->WaitForAcknowledgments(seconds(flags.wait_s)),
+  RQF_RETURN_IF_ERROR(rqf::transport::ToStatus(episodes->WaitForAcknowledgments(seconds(flags.wait_s)),
                                     "waiting for the learner to acknowledge the episodes"));
   const double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
   spdlog::info("rqf-replay: published {} transition batches and {} episode reports in {:.2f} s", batches,
@@ -328,24 +314,17 @@ int main(int argc, char** argv) {
     const int code = app.exit(e);
     return code == 0 ? 0 : 2;
   }
-  auto logger =
-      std::make_shared<spdlog::logger>("rqf-replay", std::make_shared<spdlog::sinks::stderr_color_sink_mt>());
-  logger->set_level(spdlog::level::from_str(flags.log_level));
-  logger->set_pattern("[%Y-%m-%d %H:%M:%S.%e] [%^%l%$] %v");
-  spdlog::set_default_logger(logger);
-
-  struct sigaction action {};
-  action.sa_handler = OnSignal;
-  sigemptyset(&action.sa_mask);
-  sigaction(SIGINT, &action, nullptr);
-  sigaction(SIGTERM, &action, nullptr);
+  rqf::SetUpProcessLogging("rqf-replay", spdlog::level::from_str(flags.log_level));
+  rqf::InstallStopSignalHandlers();
 
   const rqf::Status status = RunReplay(flags, app);
   if (!status.ok()) {
     spdlog::error("rqf-replay: {}", status.ToString());
-    spdlog::shutdown();
+    rqf::transport::StopDdsLogging();
+  spdlog::shutdown();
     return rqf::ExitCodeFor(status);
   }
+  rqf::transport::StopDdsLogging();
   spdlog::shutdown();
   return 0;
 }

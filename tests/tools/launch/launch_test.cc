@@ -21,6 +21,7 @@
 #include <gtest/gtest.h>
 
 #include "tests/integration/child_process.h"
+#include "tests/integration/json_fields.h"
 
 #ifndef RQF_LAUNCH_BINARY
 #error "RQF_LAUNCH_BINARY must name the rqf-launch executable"
@@ -35,32 +36,16 @@
 namespace rqf {
 namespace {
 
+using json_fields::JsonBool;
+using json_fields::JsonInt;
+using json_fields::JsonString;
+
 using std::chrono::milliseconds;
 using std::chrono::seconds;
 using Clock = std::chrono::steady_clock;
 using transport::testing::ChildProcess;
 
 std::string SmokeConfig() { return std::string(RQF_SOURCE_DIR) + "/configs/smoke.textproto"; }
-
-std::optional<long long> JsonInt(const std::string& line, const std::string& key) {
-  const std::string needle = "\"" + key + "\":";
-  const size_t at = line.find(needle);
-  if (at == std::string::npos) return std::nullopt;
-  return std::strtoll(line.c_str() + at + needle.size(), nullptr, 10);
-}
-std::optional<bool> JsonBool(const std::string& line, const std::string& key) {
-  const std::string needle = "\"" + key + "\":";
-  const size_t at = line.find(needle);
-  if (at == std::string::npos) return std::nullopt;
-  return line.compare(at + needle.size(), 4, "true") == 0;
-}
-std::string JsonString(const std::string& line, const std::string& key) {
-  const std::string needle = "\"" + key + "\":\"";
-  const size_t at = line.find(needle);
-  if (at == std::string::npos) return "";
-  const size_t start = at + needle.size();
-  return line.substr(start, line.find('"', start) - start);
-}
 
 // The lines of `file` that start with `prefix`, in order.
 std::vector<std::string> LinesStartingWith(const std::filesystem::path& file, const std::string& prefix) {

@@ -21,6 +21,7 @@
 #include "common/transport/participant.h"
 #include "common/transport/writer.h"
 #include "tests/integration/child_process.h"
+#include "tests/integration/json_fields.h"
 #include "tests/tools/record/recording_samples.h"
 #include "tests/tools/record/recording_test_files.h"
 #include "tools/record/recording_convert.h"
@@ -36,19 +37,14 @@
 namespace rqf {
 namespace {
 
+using json_fields::JsonInt;
+
 using Clock = std::chrono::steady_clock;
 using std::chrono::milliseconds;
 using std::chrono::seconds;
 using transport::testing::ChildProcess;
 
 std::string SmokeConfigPath() { return std::string(RQF_SOURCE_DIR) + "/configs/smoke.textproto"; }
-
-std::optional<long long> JsonInt(const std::string& line, const std::string& key) {
-  const std::string needle = "\"" + key + "\":";
-  const size_t at = line.find(needle);
-  if (at == std::string::npos) return std::nullopt;
-  return std::strtoll(line.c_str() + at + needle.size(), nullptr, 10);
-}
 
 bool WaitForFile(const std::filesystem::path& path, Clock::duration timeout) {
   const auto deadline = Clock::now() + timeout;

@@ -20,6 +20,7 @@
 #include "learner/learner_engine.h"
 #include "learner/weights_hash.h"
 #include "tests/integration/child_process.h"
+#include "tests/integration/json_fields.h"
 #include "tools/record/recording_reader.h"
 #include "tools/replay/offline_replay.h"
 
@@ -30,6 +31,8 @@
 namespace rqf {
 namespace {
 
+using json_fields::JsonString;
+
 using std::chrono::seconds;
 using transport::testing::ChildProcess;
 
@@ -39,13 +42,6 @@ const std::filesystem::path kSidecar = std::filesystem::path(RQF_SOURCE_DIR) / "
 std::string ReadFile(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
   return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-}
-std::string JsonString(const std::string& line, const std::string& key) {
-  const std::string needle = "\"" + key + "\":\"";
-  const size_t at = line.find(needle);
-  if (at == std::string::npos) return "";
-  const size_t start = at + needle.size();
-  return line.substr(start, line.find('"', start) - start);
 }
 std::string Hex(uint64_t value) {
   char text[17];

@@ -22,6 +22,7 @@
 #include "common/transport/participant.h"
 #include "common/transport/writer.h"
 #include "tests/integration/child_process.h"
+#include "tests/integration/json_fields.h"
 #include "tests/tools/replay/replay_fixture.h"
 #include "tools/record/recording_convert.h"
 #include "tools/record/recording_reader.h"
@@ -41,23 +42,11 @@
 namespace rqf {
 namespace {
 
+using json_fields::JsonNumber;
+using json_fields::JsonString;
+
 using std::chrono::seconds;
 using transport::testing::ChildProcess;
-
-std::string JsonString(const std::string& line, const std::string& key) {
-  const std::string needle = "\"" + key + "\":\"";
-  const size_t at = line.find(needle);
-  if (at == std::string::npos) return "";
-  const size_t start = at + needle.size();
-  return line.substr(start, line.find('"', start) - start);
-}
-
-std::optional<double> JsonNumber(const std::string& line, const std::string& key) {
-  const std::string needle = "\"" + key + "\":";
-  const size_t at = line.find(needle);
-  if (at == std::string::npos) return std::nullopt;
-  return std::strtod(line.c_str() + at + needle.size(), nullptr);
-}
 
 // The transitions and episode records of a recording (controls left out), and its receive-time span.
 // DDS keeps the order within a topic, not across topics, so each topic's samples are kept apart.
