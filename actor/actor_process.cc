@@ -199,7 +199,10 @@ void ActorProcess::ParamsLoop() {
     for (size_t i = 0; i < params.size(); ++i) {
       if (IsForeignLocked(params[i].run_id())) continue;
       NoteLearnerLocked(metas[i].writer_id);
-      if (worker_->OfferWeights(params[i]).ok() && metas[i].source_timestamp_ns > 0 &&
+      const bool accepted = worker_->OfferWeights(params[i]).ok();
+      // The first Params an actor takes was usually written before it joined (the topic keeps the newest
+      // for late joiners): its age is not a delivery latency.
+      if (accepted && params_taken_++ > 0 && metas[i].source_timestamp_ns > 0 &&
           weights_latency_ms_.size() < kMaxLatencySamples) {
         weights_latency_ms_.push_back(double(RealtimeNowNs() - metas[i].source_timestamp_ns) * 1e-6);
       }

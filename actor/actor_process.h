@@ -65,7 +65,8 @@ struct ActorProcessSummary {
   int64_t writes_refused = 0;     // samples refused for want of a matched reader or by a full history
   int64_t foreign_samples = 0;    // control or params of another run on the same topics, ignored
   // Weights latency: from the learner's write of a Params (its DDS source timestamp) to its arrival in
-  // this actor's inbox, in milliseconds, over the Params accepted (same host: one clock).
+  // this actor's inbox, in milliseconds, over the Params accepted after the first (which is usually older
+  // than the actor: the topic keeps the newest for late joiners). Same host: one clock.
   int64_t weights_latency_samples = 0;
   double weights_latency_ms_p50 = 0;
   double weights_latency_ms_p99 = 0;
@@ -132,7 +133,8 @@ class ActorProcess {
   std::string learner_participant_;
   int64_t learners_seen_ = 0;
   int64_t foreign_samples_ = 0;  // control or params of another run, ignored
-  std::vector<double> weights_latency_ms_;  // one per accepted Params (a run publishes thousands at most)
+  std::vector<double> weights_latency_ms_;  // one per accepted Params but the first (thousands at most)
+  int64_t params_taken_ = 0;
   std::string run_id_;
   std::atomic<bool> stopped_by_request_{false};
 };
