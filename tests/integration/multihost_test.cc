@@ -326,9 +326,12 @@ TEST_F(MultiHostTest, SmokeRunCompletesAcrossNamespacesOverUdpWithCountersThatAg
 
 TEST_F(MultiHostTest, SmokeRunCompletesWithTenPercentLossOnTheActorLinksAndLosesNoTransition) {
   std::string log, how;
-  ASSERT_TRUE(topology_.AddLoss(10, &log, &how))
-      << "neither tc netem nor nftables could add packet loss (deploy/setup.sh installs nftables):\n"
-      << log;
+  if (!topology_.AddLoss(10, &log, &how)) {
+    // A kernel without both sch_netem and nf_tables' netdev hooks: the loss cannot be made here.
+    GTEST_SKIP() << "neither tc netem nor nftables could add packet loss (deploy/setup.sh installs nftables; "
+                    "the kernel needs sch_netem or nf_tables):\n"
+                 << log;
+  }
   std::printf("[ INFO     ] 10 %% loss on the actor links with %s\n", how.c_str());
   RunSmokeAcrossNamespaces(seconds(400), "multihost_loss10");
   // The loss was real: the drop rules or the netem qdiscs counted packets.
