@@ -16,8 +16,9 @@ option(RQF_TESTS "Build the tests" ON)
 option(RQF_OPENBLAS "Route Eigen's large matrix products to OpenBLAS (EIGEN_USE_BLAS); OFF uses Eigen's own kernels" ON)
 
 # -Wno-(maybe-)uninitialized: GCC 12 reports false positives inside its own AVX-512 intrinsics headers
-# when Eigen uses them.
-add_compile_options(-Wall -Wextra -Wno-unused-parameter -Wno-maybe-uninitialized -Wno-uninitialized)
+# when Eigen uses them. -Wno-restrict: GCC 12's false positive on std::string concatenation at -O3 (GCC bug
+# 105651).
+add_compile_options(-Wall -Wextra -Wno-unused-parameter -Wno-maybe-uninitialized -Wno-uninitialized -Wno-restrict)
 if(RQF_NATIVE)
   add_compile_options(-march=native)
 endif()
