@@ -31,6 +31,7 @@
 #include "common/transport/participant.h"
 #include "common/transport/participant_config.h"
 #include "common/transport/participant_flags.h"
+#include "common/transport/process_exit.h"
 
 namespace {
 
@@ -102,16 +103,9 @@ rqf::Status RunActor(const Flags& flags, const CLI::App& app) {
   RQF_ASSIGN_OR_RETURN(std::unique_ptr<rqf::ActorProcess> process,
                        rqf::ActorProcess::Create(config, dds, options));
 
-  std::atomic<bool> finished{false};
-  std::thread watcher([&] {
-    while (!finished.load()) {
-      if (rqf::StopSignal() != 0) {
-        spdlog::info("{}: received signal {}", name, rqf::StopSignal());
-        process->RequestStop();
-        return;
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    }
+  const rqf::StopSignalWatcher watcher([&](int signal) {
+    spdlog::info("{}: received signal {}", name, signal);
+    process->RequestStop();
   });
   const rqf::Status status = process->Run([&](const std::string& run_id, uint32_t actor_id) {
     rqf::JsonLine()
@@ -122,8 +116,6 @@ rqf::Status RunActor(const Flags& flags, const CLI::App& app) {
         .Add("pid", int(getpid()))
         .Print();
   });
-  finished.store(true);
-  watcher.join();
   PrintFinalLine(process->Summary(), flags.role);
   return status;
 }
@@ -171,13 +163,5 @@ int main(int argc, char** argv) {
   rqf::InstallStopSignalHandlers();
 
   const rqf::Status status = RunActor(flags, app);
-  if (!status.ok()) {
-    spdlog::error("rqf-actor: {}", status.ToString());
-    rqf::transport::StopDdsLogging();
-  spdlog::shutdown();
-    return rqf::ExitCodeFor(status);
-  }
-  rqf::transport::StopDdsLogging();
-  spdlog::shutdown();
-  return 0;
+  return rqf::transport::FinishProcess("rqf-actor", status);
 }

@@ -31,6 +31,7 @@
 #include "common/process/stop_signal.h"
 #include "common/status.h"
 #include "common/transport/participant_flags.h"
+#include "common/transport/process_exit.h"
 #include "learner/learner_engine.h"
 #include "learner/learner_process.h"
 #include "learner/run_identity.h"
@@ -164,20 +165,11 @@ rqf::Status RunLearner(const Flags& flags, const CLI::App& app) {
   std::fflush(stdout);
 
   // The signal flag is forwarded to the process by a watcher thread (a handler may only set a flag).
-  std::atomic<bool> finished{false};
-  std::thread watcher([&] {
-    while (!finished.load()) {
-      if (rqf::StopSignal() != 0) {
-        spdlog::info("rqf-learner: received signal {}", rqf::StopSignal());
-        process->RequestStop();
-        return;
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    }
+  const rqf::StopSignalWatcher watcher([&](int signal) {
+    spdlog::info("rqf-learner: received signal {}", signal);
+    process->RequestStop();
   });
   rqf::Status status = process->Run();
-  finished.store(true);
-  watcher.join();
   PrintFinalLine(process->Summary(), rqf::WeightsHash(engine->CurrentWeights()));
   return status;
 }
@@ -225,13 +217,5 @@ int main(int argc, char** argv) {
   rqf::InstallStopSignalHandlers();
 
   const rqf::Status status = RunLearner(flags, app);
-  if (!status.ok()) {
-    spdlog::error("rqf-learner: {}", status.ToString());
-    rqf::transport::StopDdsLogging();
-  spdlog::shutdown();
-    return rqf::ExitCodeFor(status);
-  }
-  rqf::transport::StopDdsLogging();
-  spdlog::shutdown();
-  return 0;
+  return rqf::transport::FinishProcess("rqf-learner", status);
 }

@@ -1,5 +1,6 @@
 #include "common/process/stop_signal.h"
 
+#include <chrono>
 #include <csignal>
 
 namespace rqf {
@@ -20,5 +21,21 @@ void InstallStopSignalHandlers() {
 }
 
 int StopSignal() { return g_stop_signal; }
+
+StopSignalWatcher::StopSignalWatcher(std::function<void(int)> on_stop)
+    : thread_([this, on_stop = std::move(on_stop)] {
+        while (!done_.load()) {
+          if (const int signal = StopSignal(); signal != 0) {
+            on_stop(signal);
+            return;
+          }
+          std::this_thread::sleep_for(std::chrono::milliseconds(10));
+        }
+      }) {}
+
+StopSignalWatcher::~StopSignalWatcher() {
+  done_.store(true);
+  thread_.join();
+}
 
 }  // namespace rqf

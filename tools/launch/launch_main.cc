@@ -28,6 +28,7 @@
 #include "common/transport/participant.h"
 #include "common/transport/participant_config.h"
 #include "common/transport/participant_flags.h"
+#include "common/transport/process_exit.h"
 #include "learner/run_identity.h"
 #include "tools/launch/launcher.h"
 
@@ -120,20 +121,11 @@ rqf::Status RunLaunch(const Flags& flags, const CLI::App& app, rqf::LaunchSummar
   rqf::transport::OverrideFromGivenFlags(app, flags.dds, &monitor);
 
   rqf::Launcher launcher(config, options, monitor);
-  std::atomic<bool> finished{false};
-  std::thread watcher([&] {
-    while (!finished.load()) {
-      if (rqf::StopSignal() != 0) {
-        spdlog::info("rqf-launch: received signal {}; stopping the run", rqf::StopSignal());
-        launcher.RequestStop();
-        return;
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    }
+  const rqf::StopSignalWatcher watcher([&](int signal) {
+    spdlog::info("rqf-launch: received signal {}; stopping the run", signal);
+    launcher.RequestStop();
   });
   const rqf::Status status = launcher.Run();
-  finished.store(true);
-  watcher.join();
   *summary = launcher.summary();
   return status;
 }
@@ -204,7 +196,6 @@ int main(int argc, char** argv) {
 
   rqf::LaunchSummary summary;
   const rqf::Status status = RunLaunch(flags, app, &summary);
-  if (!status.ok()) spdlog::error("rqf-launch: {}", status.ToString());
   if (!summary.run_dir.empty()) {
     if (summary.completed) {
       spdlog::info("rqf-launch: run '{}' complete in {:.1f} s; results in {} (train.csv, eval.csv, learner.csv)",
@@ -214,7 +205,5 @@ int main(int argc, char** argv) {
     }
     PrintFinalLine(summary, status);
   }
-  rqf::transport::StopDdsLogging();
-  spdlog::shutdown();
-  return status.ok() ? 0 : rqf::ExitCodeFor(status);
+  return rqf::transport::FinishProcess("rqf-launch", status);
 }

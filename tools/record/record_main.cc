@@ -53,6 +53,7 @@
 #include "common/transport/participant.h"
 #include "common/transport/participant_config.h"
 #include "common/transport/participant_flags.h"
+#include "common/transport/process_exit.h"
 #include "common/transport/reader.h"
 #include "idl/control.h"
 #include "idl/episode_report.h"
@@ -353,13 +354,5 @@ int main(int argc, char** argv) {
   rqf::InstallStopSignalHandlers();
 
   const rqf::Status status = RunRecord(flags, app);
-  if (!status.ok()) {
-    spdlog::error("rqf-record: {}", status.ToString());
-    rqf::transport::StopDdsLogging();
-  spdlog::shutdown();
-    return rqf::ExitCodeFor(status);
-  }
-  rqf::transport::StopDdsLogging();
-  spdlog::shutdown();
-  return 0;
+  return rqf::transport::FinishProcess("rqf-record", status);
 }

@@ -47,6 +47,7 @@
 #include "common/transport/participant.h"
 #include "common/transport/participant_config.h"
 #include "common/transport/participant_flags.h"
+#include "common/transport/process_exit.h"
 #include "common/transport/reader.h"
 #include "common/transport/writer.h"
 #include "idl/episode_report.h"
@@ -318,13 +319,5 @@ int main(int argc, char** argv) {
   rqf::InstallStopSignalHandlers();
 
   const rqf::Status status = RunReplay(flags, app);
-  if (!status.ok()) {
-    spdlog::error("rqf-replay: {}", status.ToString());
-    rqf::transport::StopDdsLogging();
-  spdlog::shutdown();
-    return rqf::ExitCodeFor(status);
-  }
-  rqf::transport::StopDdsLogging();
-  spdlog::shutdown();
-  return 0;
+  return rqf::transport::FinishProcess("rqf-replay", status);
 }
