@@ -5,7 +5,8 @@
 
 Runs are grouped by algorithm (learner.algorithm of each run's config.textproto) and, within one, by seed
 (run.seed). Writes into --out (default: the current directory): fig2.png + fig2.csv, fig3.png,
-table1.md + table1.csv + table1.png, and notes.txt (missing data: unfinished runs, fewer seeds than the
+table1.md + table1.csv + table1.png, learner.png + learner.csv (the learners' diagnostics:
+mean Q, |TD error|, loss and c_j against updates, and where a run diverged), and notes.txt (missing data: unfinished runs, fewer seeds than the
 paper's three, absent final tests -- also repeated in table1.md and on stdout).
 
 Exit codes: 0 written; 2 bad input (a directory that is not a run directory, two runs of the same
@@ -79,6 +80,7 @@ def main(argv=None):
 
     # Imported here so that bad input is reported without waiting for matplotlib.
     from figures import write_fig2, write_fig3
+    from learner_curves import LearnerCsvError, LearnerCurve, write_learner_curves
     from table1 import write_table1
 
     os.makedirs(args.out, exist_ok=True)
@@ -89,13 +91,23 @@ def main(argv=None):
     fig3_notes = []
     write_fig3(groups, out("fig3.png"), fig3_notes)
     write_table1(groups, out("table1.md"), out("table1.csv"), out("table1.png"), notes)
+    curves = []
+    for runs_ in groups.values():
+        for run in runs_:
+            try:
+                curves.append(LearnerCurve(run.name, os.path.join(run.run_dir, "learner.csv")))
+            except LearnerCsvError as e:
+                notes.append(f"{run.name}: no learner diagnostics in learner.png ({e})")
+    if curves:
+        write_learner_curves(curves, out("learner.png"), out("learner.csv"))
     with open(out("notes.txt"), "w", encoding="utf-8") as f:
         f.write("\n".join(notes + fig3_notes) + "\n")
     for algorithm, runs_ in groups.items():
         print(f"rqf-report: {algorithm}: seeds {[r.seed for r in runs_]}")
     for n in notes:
         print(f"rqf-report: missing data: {n}")
-    print(f"rqf-report: wrote fig2.png fig2.csv fig3.png table1.md table1.csv table1.png notes.txt to "
+    print(f"rqf-report: wrote fig2.png fig2.csv fig3.png table1.md table1.csv table1.png "
+          f"{'learner.png learner.csv ' if curves else ''}notes.txt to "
           f"{os.path.abspath(args.out)}")
     return 0
 

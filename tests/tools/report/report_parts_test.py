@@ -1,13 +1,18 @@
 #!/usr/bin/python3
-"""The report's parts that need no run: the text-format reader and the Student t interval."""
+"""The report's parts that need no run: the text-format reader, the Student t interval and the learner
+diagnostics."""
 
+import csv
 import os
+import subprocess
 import sys
+import tempfile
 import unittest
 
 sys.path.insert(0, os.environ.get("RQF_REPORT_DIR", os.path.join(os.path.dirname(__file__), "..", "..", "..",
                                                                  "tools", "report")))
 
+import learner_curves  # noqa: E402
 import seed_statistics  # noqa: E402
 import textproto  # noqa: E402
 
@@ -44,6 +49,62 @@ class StudentTTest(unittest.TestCase):
         self.assertEqual((mean, n), (2.0, 3))
         self.assertAlmostEqual(ci, 4.3027 * 1.0 / 3 ** 0.5, places=3)
         self.assertEqual(seed_statistics.mean_ci95([5.0]), (5.0, None, 1))
+
+
+def write_learner_csv(path, rows):
+    """rows: (updates, loss, mean_q, c_0) -> a learner.csv with the learner's column names."""
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["updates", "env_steps", "loss", "mean_q", "mean_abs_td", "grad_norm", "c_0", "c_1"])
+        for updates, loss, mean_q, c0 in rows:
+            w.writerow([updates, updates * 10, loss, mean_q, loss ** 0.5, 1.0, c0, 0.25])
+
+
+class LearnerCurvesTest(unittest.TestCase):
+    def setUp(self):
+        self.tmp = tempfile.TemporaryDirectory()
+        self.stable = os.path.join(self.tmp.name, "stable.csv")
+        self.diverging = os.path.join(self.tmp.name, "diverging.csv")
+        write_learner_csv(self.stable, [(100, 60.0, 1.0, 0.25), (200, 40.0, 2.0, 0.25), (300, 30.0, 2.5, 0.025)])
+        write_learner_csv(self.diverging, [(100, 60.0, 1.0, 4.0), (200, 2e4, 90.0, 4.0), (300, 1e7, 900.0, 4.0)])
+
+    def tearDown(self):
+        self.tmp.cleanup()
+
+    def test_the_graph_switch_is_the_update_at_which_the_team_weights_change(self):
+        self.assertEqual(learner_curves.LearnerCurve("a", self.stable).graph_switches(), [300])
+        self.assertEqual(learner_curves.LearnerCurve("b", self.diverging).graph_switches(), [])
+
+    def test_divergence_is_the_first_update_whose_loss_passes_the_threshold(self):
+        self.assertEqual(learner_curves.LearnerCurve("b", self.diverging).first_update_above("loss", 1e4), 200)
+        self.assertIsNone(learner_curves.LearnerCurve("a", self.stable).first_update_above("loss", 1e4))
+
+    def test_the_command_writes_the_figure_and_a_summary_row_per_curve(self):
+        png = os.path.join(self.tmp.name, "curves.png")
+        summary = os.path.join(self.tmp.name, "curves.csv")
+        rc = learner_curves.main(["--csv", f"w=1/16={self.stable}", f"w=1={self.diverging}", "--out", png,
+                                  "--csv-out", summary])
+        self.assertEqual(rc, 0)
+        with open(png, "rb") as f:
+            self.assertEqual(f.read(8), b"\x89PNG\r\n\x1a\n")
+        with open(summary, newline="") as f:
+            rows = {r["label"]: r for r in csv.DictReader(f)}
+        self.assertEqual(rows["w=1/16"]["first_update_loss_above_1e4"], "")
+        self.assertEqual(rows["w=1"]["first_update_loss_above_1e4"], "200")
+        self.assertEqual(rows["w=1"]["max_mean_q"], "900")
+
+    def test_a_file_that_is_not_a_learner_csv_is_a_usage_error_naming_it(self):
+        other = os.path.join(self.tmp.name, "eval.csv")
+        with open(other, "w") as f:
+            f.write("round,mean_return\n1,2\n")
+        script = os.path.join(os.path.dirname(learner_curves.__file__), "learner_curves.py")
+        if not os.path.isfile(script):  # the build folder holds it as rqf-learner-curves
+            script = os.path.join(os.path.dirname(learner_curves.__file__), "rqf-learner-curves")
+        result = subprocess.run([sys.executable, script, "--csv", f"x={other}", "--out",
+                                 os.path.join(self.tmp.name, "x.png")], capture_output=True, text=True, timeout=60)
+        self.assertEqual(result.returncode, 2)
+        self.assertIn("eval.csv: not a learner.csv: no column updates", result.stderr)
+        self.assertEqual(learner_curves.main(["--csv", "no-label-here", "--out", "x.png"]), 2)
 
 
 if __name__ == "__main__":

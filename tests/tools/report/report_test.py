@@ -60,11 +60,12 @@ class ReportTest(unittest.TestCase):
 
     def test_report_writes_figures_table_and_notes(self):
         self.assertEqual(self.result.returncode, 0, self.result.stderr)
-        for name in ("fig2.png", "fig2.csv", "fig3.png", "table1.md", "table1.csv", "table1.png", "notes.txt"):
+        for name in ("fig2.png", "fig2.csv", "fig3.png", "table1.md", "table1.csv", "table1.png", "learner.png",
+                     "learner.csv", "notes.txt"):
             path = os.path.join(self.out, name)
             self.assertTrue(os.path.isfile(path), name)
             self.assertGreater(os.path.getsize(path), 100, name)
-        for name in ("fig2.png", "fig3.png", "table1.png"):
+        for name in ("fig2.png", "fig3.png", "table1.png", "learner.png"):
             with open(os.path.join(self.out, name), "rb") as f:
                 self.assertEqual(f.read(8), b"\x89PNG\r\n\x1a\n", name)
 

@@ -1,0 +1,161 @@
+#!/usr/bin/python3
+"""rqf-learner-curves: the learner's diagnostics (learner.csv) of several runs in one figure.
+
+  rqf-learner-curves --csv LABEL=FILE [LABEL=FILE ...] --out FILE.png [--csv-out FILE.csv]
+
+Panels against updates: the mean predicted Q (over agents and batch), the mean |TD error|, the loss (log
+scale) and the team weights c_j of the graph in force. A vertical line marks the update at which a run's
+c_j changed (the graph switch at the malfunction). rqf-report draws the same figure for its runs
+(learner.png); this entry point compares arbitrary learner.csv files, e.g. runs that differ in one setting.
+
+Exit codes: 0 written; 2 bad input (a missing file, a file without learner.csv's columns, a bad LABEL=FILE);
+1 anything else.
+"""
+
+import argparse
+import csv
+import math
+import os
+import sys
+
+# learner.csv columns this figure reads (learner/learner_metrics.h writes them).
+REQUIRED_COLUMNS = ("updates", "loss", "mean_q", "mean_abs_td")
+
+
+class LearnerCsvError(Exception):
+    """A learner.csv that cannot be read as one."""
+
+
+class LearnerCurve:
+    """One run's learner.csv: columns as lists of floats, one entry per logged row."""
+
+    def __init__(self, label, path):
+        self.label = label
+        self.path = path
+        try:
+            with open(path, newline="", encoding="utf-8") as f:
+                rows = list(csv.DictReader(f))
+        except OSError as e:
+            raise LearnerCsvError(f"{path}: {e.strerror}") from e
+        if not rows:
+            raise LearnerCsvError(f"{path}: no rows")
+        missing = [c for c in REQUIRED_COLUMNS if c not in rows[0]]
+        if missing:
+            raise LearnerCsvError(f"{path}: not a learner.csv: no column {', '.join(missing)}")
+        self.team_weight_columns = sorted((c for c in rows[0] if c.startswith("c_")), key=lambda c: int(c[2:]))
+        self.columns = {}
+        for name in REQUIRED_COLUMNS + tuple(self.team_weight_columns):
+            values = []
+            for line, row in enumerate(rows, start=2):
+                try:
+                    values.append(float(row[name]))
+                except (TypeError, ValueError) as e:
+                    raise LearnerCsvError(f"{path}:{line}: column {name}: {row[name]!r} is not a number") from e
+            self.columns[name] = values
+
+    @property
+    def updates(self):
+        return self.columns["updates"]
+
+    def graph_switches(self):
+        """Updates at which the team weights c_j differ from the previous row's."""
+        weights = list(zip(*(self.columns[c] for c in self.team_weight_columns)))
+        return [self.updates[k] for k in range(1, len(weights)) if weights[k] != weights[k - 1]]
+
+    def first_update_above(self, column, threshold):
+        """The first logged update at which `column` exceeds `threshold` (None if never): where a run diverges."""
+        for u, v in zip(self.updates, self.columns[column]):
+            if not math.isfinite(v) or v > threshold:
+                return u
+        return None
+
+
+def write_learner_curves(curves, png_path, csv_path=None):
+    """One figure, four panels, a line per curve. csv_path, if given, gets the summary per curve."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(2, 2, figsize=(10, 6.5), sharex=True)
+    panels = ((axes[0][0], "mean_q", "mean predicted Q (per agent)", "symlog"),
+              (axes[0][1], "mean_abs_td", "mean |TD error|", "log"),
+              (axes[1][0], "loss", "loss", "log"),
+              (axes[1][1], None, "team weights c_j", "linear"))
+    for k, curve in enumerate(curves):
+        color = f"C{k}"
+        for ax, column, _, _ in panels:
+            if column is None:
+                for m, c in enumerate(curve.team_weight_columns):
+                    ax.plot(curve.updates, curve.columns[c], color=color, lw=1.0, ls=("-", "--", ":", "-.")[m % 4],
+                            label=f"{curve.label} {c}")
+            else:
+                positive = column != "mean_q"
+                ys = [v if (not positive or v > 0) else float("nan") for v in curve.columns[column]]
+                ax.plot(curve.updates, ys, color=color, lw=1.0, label=curve.label)
+            for u in curve.graph_switches():
+                ax.axvline(u, color=color, ls="--", lw=0.8)
+    for ax, _, title, scale in panels:
+        ax.set_title(title, fontsize=10)
+        if scale == "symlog":
+            ax.set_yscale("symlog", linthresh=10)
+        else:
+            ax.set_yscale(scale)
+        ax.grid(alpha=0.3)
+    for ax in axes[1]:
+        ax.set_xlabel("updates")
+    axes[0][0].legend(fontsize=8)
+    axes[1][1].legend(fontsize=6, ncol=2)
+    fig.suptitle("Learner diagnostics (learner.csv); dashed verticals: graph switch", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(png_path, dpi=120)
+    plt.close(fig)
+
+    if csv_path:
+        with open(csv_path, "w", newline="", encoding="utf-8") as f:
+            w = csv.writer(f)
+            w.writerow(["label", "file", "last_update", "last_mean_q", "max_mean_q", "max_loss",
+                        "first_update_loss_above_1e4"])
+            for curve in curves:
+                diverged = curve.first_update_above("loss", 1e4)
+                w.writerow([curve.label, curve.path, int(curve.updates[-1]), f"{curve.columns['mean_q'][-1]:.6g}",
+                            f"{max(curve.columns['mean_q']):.6g}", f"{max(curve.columns['loss']):.6g}",
+                            "" if diverged is None else int(diverged)])
+
+
+def parse_labelled(values):
+    pairs = []
+    for v in values:
+        label, sep, path = v.rpartition("=")  # a label may hold "=", a path rarely does
+        if not sep or not label or not path:
+            raise LearnerCsvError(f"--csv {v!r}: expected LABEL=FILE")
+        pairs.append((label, path))
+    return pairs
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(prog="rqf-learner-curves", description=__doc__.split("\n\n")[0])
+    parser.add_argument("--csv", nargs="+", required=True, metavar="LABEL=FILE", help="learner.csv files")
+    parser.add_argument("--out", required=True, metavar="FILE.png", help="the figure")
+    parser.add_argument("--csv-out", metavar="FILE.csv", help="a summary row per curve (where it diverged)")
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as e:
+        return 0 if e.code == 0 else 2
+    try:
+        curves = [LearnerCurve(label, path) for label, path in parse_labelled(args.csv)]
+    except LearnerCsvError as e:
+        print(f"rqf-learner-curves: {e}", file=sys.stderr)
+        return 2
+    write_learner_curves(curves, args.out, args.csv_out)
+    print(f"rqf-learner-curves: wrote {os.path.abspath(args.out)}"
+          + (f" and {os.path.abspath(args.csv_out)}" if args.csv_out else ""))
+    return 0
+
+
+if __name__ == "__main__":
+    try:
+        sys.exit(main())
+    except Exception as e:  # a runtime failure: exit 1, with the cause
+        print(f"rqf-learner-curves: failed: {type(e).__name__}: {e}", file=sys.stderr)
+        sys.exit(1)
