@@ -316,6 +316,12 @@ void LearnerEngine::RunOneUpdateLocked() {
   window_.mean_q += diagnostics.mean_q;
   window_.mean_abs_td += diagnostics.mean_abs_td;
   window_.gradient_norm += diagnostics.gradient_norm;
+  window_.agent_q.resize(diagnostics.agent_mean_q.size(), 0.0);
+  window_.agent_target_max.resize(diagnostics.agent_mean_target_max.size(), 0.0);
+  for (size_t j = 0; j < diagnostics.agent_mean_q.size(); ++j) window_.agent_q[j] += diagnostics.agent_mean_q[j];
+  for (size_t j = 0; j < diagnostics.agent_mean_target_max.size(); ++j) {
+    window_.agent_target_max[j] += diagnostics.agent_mean_target_max[j];
+  }
   last_update_ = std::move(diagnostics);
   const int64_t updates = TotalUpdatesLocked();
   if (updates % options_.stats_every_updates == 0) {
@@ -330,6 +336,8 @@ void LearnerEngine::RunOneUpdateLocked() {
     row.mean_q = window_.mean_q / n;
     row.mean_abs_td = window_.mean_abs_td / n;
     row.gradient_norm = window_.gradient_norm / n;
+    for (double q : window_.agent_q) row.agent_mean_q.push_back(q / n);
+    for (double m : window_.agent_target_max) row.agent_mean_target_max.push_back(m / n);
     row.team_weights = graph.team_weights();
     if (algorithm_ == config::LearnerConfig::IQF) row.team_weights.assign(options_.shape.num_agents, 1.0);
     row.updates_per_second = seconds > 0 ? n / seconds : 0;

@@ -22,6 +22,8 @@ std::vector<std::string> LearnerColumns(int num_agents, const std::vector<std::s
   std::vector<std::string> columns{"updates", "env_steps",   "replay_size", "loss",
                                    "mean_q",  "mean_abs_td", "grad_norm"};
   for (int j = 0; j < num_agents; ++j) columns.push_back("c_" + std::to_string(j));
+  for (int j = 0; j < num_agents; ++j) columns.push_back("q_" + std::to_string(j));
+  for (int j = 0; j < num_agents; ++j) columns.push_back("target_max_" + std::to_string(j));
   for (const char* c : {"updates_per_s", "policy_lag", "weights_version", "rejected_total"})
     columns.push_back(c);
   for (const std::string& reason : reasons) columns.push_back("rejected_" + reason);
@@ -84,6 +86,11 @@ Status LearnerMetrics::AppendLearner(const LearnerRow& row) {
       Int(row.updates),      Int(row.env_steps),         Int(row.replay_size),        CsvNumber(row.loss),
       CsvNumber(row.mean_q), CsvNumber(row.mean_abs_td), CsvNumber(row.gradient_norm)};
   for (double c : row.team_weights) fields.push_back(CsvNumber(c));
+  // One field per agent whatever the row holds (a row written before any update has no per-agent values).
+  const size_t agents = row.team_weights.size();
+  for (const std::vector<double>* per_agent : {&row.agent_mean_q, &row.agent_mean_target_max}) {
+    for (size_t j = 0; j < agents; ++j) fields.push_back(j < per_agent->size() ? CsvNumber((*per_agent)[j]) : "");
+  }
   fields.push_back(CsvNumber(row.updates_per_second));
   fields.push_back(CsvNumber(row.policy_lag));
   fields.push_back(Int(int64_t(row.weights_version)));

@@ -42,6 +42,10 @@ struct LearnerRow {
   // Means over the updates since the previous row.
   double loss = 0, mean_q = 0, mean_abs_td = 0, gradient_norm = 0;
   std::vector<double> team_weights;  // c_j of the graph in force, one per agent
+  // Per agent j, means over the batches: Q_j(s_j, a_j) at the replayed actions (q_j) and
+  // max_a' Q_j^target(s'_j, a') at the next states (target_max_j). target_max_j - q_j well above
+  // (r_team's share) / (1 - gamma) is the maximisation overestimation that bootstrapping compounds.
+  std::vector<double> agent_mean_q, agent_mean_target_max;
   double updates_per_second = 0;     // wall clock, since the previous row
   double policy_lag = 0;             // mean over accepted batches since the previous row, in versions
   uint64_t weights_version = 0;

@@ -1,7 +1,6 @@
 // The configs in configs/ load, validate and say what their comments promise.
 #include <filesystem>
 #include <string>
-#include <vector>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -13,16 +12,6 @@ namespace rqf {
 namespace {
 
 const std::filesystem::path kConfigs = std::filesystem::path(RQF_SOURCE_DIR) / "configs";
-
-using ::testing::DoubleNear;
-using ::testing::ElementsAre;
-
-// c_j = sum_i w_ij of a graph given by edges.
-std::vector<double> TeamWeights(const config::GraphConfig& graph) {
-  std::vector<double> c(4, 0.0);
-  for (const config::GraphEdge& edge : graph.edge()) c.at(edge.j()) += edge.w();
-  return c;
-}
 
 config::RunConfig MustLoad(const std::string& name) {
   auto config = LoadRunConfig(kConfigs / name);
@@ -62,22 +51,21 @@ TEST(ShippedConfigsTest, PaperRqfHasThePapersHyperparametersAndSchedule) {
   EXPECT_EQ(config.evaluation().every_episodes(), 100);
   EXPECT_EQ(config.evaluation().episodes_per_round(), 100);
   EXPECT_EQ(config.evaluation().final_test_episodes(), 1000);
-  // The relational graphs: PAPER_BEFORE's all-to-all shape with weights summing to 1, then the edges into
-  // the broken agent at a tenth (see the config's comment for why the scale is not the presets').
-  EXPECT_THAT(TeamWeights(config.initial_graph()), ElementsAre(0.25, 0.25, 0.25, 0.25));
+  EXPECT_EQ(config.initial_graph().preset(), config::GraphConfig::PAPER_BEFORE);
   ASSERT_EQ(config.schedule().event_size(), 1);
   const config::ScheduleEvent& event = config.schedule().event(0);
   EXPECT_EQ(event.at_episode(), 30000);
   ASSERT_EQ(event.malfunction_size(), 1);
   EXPECT_EQ(event.malfunction(0).agent(), 0);
   EXPECT_EQ(event.malfunction(0).mode(), config::MalfunctionConfig::ZERO_ACTION);
-  EXPECT_THAT(TeamWeights(event.graph()), ElementsAre(DoubleNear(0.025, 1e-12), 0.25, 0.25, 0.25));
+  EXPECT_EQ(event.graph().preset(), config::GraphConfig::PAPER_AFTER);
+  EXPECT_EQ(event.graph().agent(), 0);
 }
 
 TEST(ShippedConfigsTest, ScaledConfigsKeepThePaperConfigsGraphs) {
-  for (const char* algorithm : {"rqf", "iqf"}) {
-    const config::RunConfig paper = MustLoad(std::string("paper-") + algorithm + ".textproto");
-    const config::RunConfig scaled = MustLoad(std::string("scaled-") + algorithm + ".textproto");
+  for (const std::string algorithm : {"rqf", "iqf"}) {
+    const config::RunConfig paper = MustLoad("paper-" + algorithm + ".textproto");
+    const config::RunConfig scaled = MustLoad("scaled-" + algorithm + ".textproto");
     EXPECT_EQ(scaled.initial_graph().SerializeAsString(), paper.initial_graph().SerializeAsString()) << algorithm;
     ASSERT_EQ(scaled.schedule().event_size(), 1);
     EXPECT_EQ(scaled.schedule().event(0).graph().SerializeAsString(),
