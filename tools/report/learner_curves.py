@@ -4,7 +4,9 @@
   rqf-learner-curves --csv LABEL=FILE [LABEL=FILE ...] --out FILE.png [--csv-out FILE.csv]
 
 Panels against updates: the mean predicted Q (over agents and batch), the mean |TD error|, the loss (log
-scale) and the team weights c_j of the graph in force. A vertical line marks the update at which a run's
+scale), the maximisation gap (mean over agents of target_max_j - q_j: how far the target network's best
+action at s' lies above the prediction at the replayed action; present in learner.csv files that have the
+per-agent columns) and the team weights c_j of the graph in force. A vertical line marks the update at which a run's
 c_j changed (the graph switch at the malfunction). rqf-report draws the same figure for its runs
 (learner.png); this entry point compares arbitrary learner.csv files, e.g. runs that differ in one setting.
 
@@ -43,10 +45,16 @@ class LearnerCurve:
         if missing:
             raise LearnerCsvError(f"{path}: not a learner.csv: no column {', '.join(missing)}")
         self.team_weight_columns = sorted((c for c in rows[0] if c.startswith("c_")), key=lambda c: int(c[2:]))
+        agents = [c[2:] for c in self.team_weight_columns]
+        per_agent = tuple(f"{kind}_{j}" for kind in ("q", "target_max") for j in agents)
+        self.has_per_agent = bool(agents) and all(c in rows[0] for c in per_agent)
         self.columns = {}
-        for name in REQUIRED_COLUMNS + tuple(self.team_weight_columns):
+        for name in REQUIRED_COLUMNS + tuple(self.team_weight_columns) + (per_agent if self.has_per_agent else ()):
             values = []
             for line, row in enumerate(rows, start=2):
+                if row[name] == "" and name in per_agent:  # a row written before the first update
+                    values.append(float("nan"))
+                    continue
                 try:
                     values.append(float(row[name]))
                 except (TypeError, ValueError) as e:
@@ -56,6 +64,14 @@ class LearnerCurve:
     @property
     def updates(self):
         return self.columns["updates"]
+
+    def maximisation_gap(self):
+        """Per row, the mean over agents of target_max_j - q_j; None without the per-agent columns."""
+        if not self.has_per_agent:
+            return None
+        agents = [c[2:] for c in self.team_weight_columns]
+        return [sum(self.columns[f"target_max_{j}"][k] - self.columns[f"q_{j}"][k] for j in agents) / len(agents)
+                for k in range(len(self.updates))]
 
     def graph_switches(self):
         """Updates at which the team weights c_j differ from the previous row's."""
@@ -77,15 +93,21 @@ def write_learner_curves(curves, png_path, csv_path=None):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(2, 2, figsize=(10, 6.5), sharex=True)
+    fig, axes = plt.subplots(3, 2, figsize=(10, 9), sharex=True)
     panels = ((axes[0][0], "mean_q", "mean predicted Q (per agent)", "symlog"),
               (axes[0][1], "mean_abs_td", "mean |TD error|", "log"),
               (axes[1][0], "loss", "loss", "log"),
-              (axes[1][1], None, "team weights c_j", "linear"))
+              (axes[1][1], "gap", "maximisation gap: mean_j (target_max_j - q_j)", "symlog"),
+              (axes[2][0], None, "team weights c_j", "linear"))
+    axes[2][1].axis("off")
     for k, curve in enumerate(curves):
         color = f"C{k}"
         for ax, column, _, _ in panels:
-            if column is None:
+            if column == "gap":
+                gap = curve.maximisation_gap()
+                if gap is not None:
+                    ax.plot(curve.updates, gap, color=color, lw=1.0, label=curve.label)
+            elif column is None:
                 for m, c in enumerate(curve.team_weight_columns):
                     ax.plot(curve.updates, curve.columns[c], color=color, lw=1.0, ls=("-", "--", ":", "-.")[m % 4],
                             label=f"{curve.label} {c}")
@@ -102,10 +124,11 @@ def write_learner_curves(curves, png_path, csv_path=None):
         else:
             ax.set_yscale(scale)
         ax.grid(alpha=0.3)
-    for ax in axes[1]:
+    for ax in (axes[1][1], axes[2][0]):
         ax.set_xlabel("updates")
+        ax.xaxis.set_tick_params(labelbottom=True)
     axes[0][0].legend(fontsize=8)
-    axes[1][1].legend(fontsize=6, ncol=2)
+    axes[2][0].legend(fontsize=6, ncol=2, loc="center left", bbox_to_anchor=(1.05, 0.5))
     fig.suptitle("Learner diagnostics (learner.csv); dashed verticals: graph switch", fontsize=10)
     fig.tight_layout()
     fig.savefig(png_path, dpi=120)
@@ -115,12 +138,14 @@ def write_learner_curves(curves, png_path, csv_path=None):
         with open(csv_path, "w", newline="", encoding="utf-8") as f:
             w = csv.writer(f)
             w.writerow(["label", "file", "last_update", "last_mean_q", "max_mean_q", "max_loss",
-                        "first_update_loss_above_1e4"])
+                        "first_update_loss_above_1e4", "max_maximisation_gap"])
             for curve in curves:
                 diverged = curve.first_update_above("loss", 1e4)
+                gap = curve.maximisation_gap()
+                gap = None if gap is None else [g for g in gap if math.isfinite(g)] or None
                 w.writerow([curve.label, curve.path, int(curve.updates[-1]), f"{curve.columns['mean_q'][-1]:.6g}",
                             f"{max(curve.columns['mean_q']):.6g}", f"{max(curve.columns['loss']):.6g}",
-                            "" if diverged is None else int(diverged)])
+                            "" if diverged is None else int(diverged), "" if gap is None else f"{max(gap):.6g}"])
 
 
 def parse_labelled(values):

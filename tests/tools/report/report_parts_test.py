@@ -51,13 +51,16 @@ class StudentTTest(unittest.TestCase):
         self.assertEqual(seed_statistics.mean_ci95([5.0]), (5.0, None, 1))
 
 
-def write_learner_csv(path, rows):
-    """rows: (updates, loss, mean_q, c_0) -> a learner.csv with the learner's column names."""
+def write_learner_csv(path, rows, per_agent=False):
+    """rows: (updates, loss, mean_q, c_0) -> a learner.csv with the learner's column names; per_agent adds
+    q_j = mean_q and target_max_j = mean_q + updates / 100 for the two agents."""
     with open(path, "w", newline="") as f:
         w = csv.writer(f)
-        w.writerow(["updates", "env_steps", "loss", "mean_q", "mean_abs_td", "grad_norm", "c_0", "c_1"])
+        w.writerow(["updates", "env_steps", "loss", "mean_q", "mean_abs_td", "grad_norm", "c_0", "c_1"]
+                   + (["q_0", "q_1", "target_max_0", "target_max_1"] if per_agent else []))
         for updates, loss, mean_q, c0 in rows:
-            w.writerow([updates, updates * 10, loss, mean_q, loss ** 0.5, 1.0, c0, 0.25])
+            extra = [mean_q, mean_q, mean_q + updates / 100, mean_q + updates / 100] if per_agent else []
+            w.writerow([updates, updates * 10, loss, mean_q, loss ** 0.5, 1.0, c0, 0.25] + extra)
 
 
 class LearnerCurvesTest(unittest.TestCase):
@@ -66,7 +69,8 @@ class LearnerCurvesTest(unittest.TestCase):
         self.stable = os.path.join(self.tmp.name, "stable.csv")
         self.diverging = os.path.join(self.tmp.name, "diverging.csv")
         write_learner_csv(self.stable, [(100, 60.0, 1.0, 0.25), (200, 40.0, 2.0, 0.25), (300, 30.0, 2.5, 0.025)])
-        write_learner_csv(self.diverging, [(100, 60.0, 1.0, 4.0), (200, 2e4, 90.0, 4.0), (300, 1e7, 900.0, 4.0)])
+        write_learner_csv(self.diverging, [(100, 60.0, 1.0, 4.0), (200, 2e4, 90.0, 4.0), (300, 1e7, 900.0, 4.0)],
+                          per_agent=True)
 
     def tearDown(self):
         self.tmp.cleanup()
@@ -74,6 +78,10 @@ class LearnerCurvesTest(unittest.TestCase):
     def test_the_graph_switch_is_the_update_at_which_the_team_weights_change(self):
         self.assertEqual(learner_curves.LearnerCurve("a", self.stable).graph_switches(), [300])
         self.assertEqual(learner_curves.LearnerCurve("b", self.diverging).graph_switches(), [])
+
+    def test_the_maximisation_gap_is_the_mean_over_agents_of_target_max_minus_q(self):
+        self.assertEqual(learner_curves.LearnerCurve("b", self.diverging).maximisation_gap(), [1.0, 2.0, 3.0])
+        self.assertIsNone(learner_curves.LearnerCurve("a", self.stable).maximisation_gap())
 
     def test_divergence_is_the_first_update_whose_loss_passes_the_threshold(self):
         self.assertEqual(learner_curves.LearnerCurve("b", self.diverging).first_update_above("loss", 1e4), 200)
@@ -92,6 +100,8 @@ class LearnerCurvesTest(unittest.TestCase):
         self.assertEqual(rows["w=1/16"]["first_update_loss_above_1e4"], "")
         self.assertEqual(rows["w=1"]["first_update_loss_above_1e4"], "200")
         self.assertEqual(rows["w=1"]["max_mean_q"], "900")
+        self.assertEqual(rows["w=1"]["max_maximisation_gap"], "3")
+        self.assertEqual(rows["w=1/16"]["max_maximisation_gap"], "")
 
     def test_a_file_that_is_not_a_learner_csv_is_a_usage_error_naming_it(self):
         other = os.path.join(self.tmp.name, "eval.csv")
