@@ -316,11 +316,10 @@ void LearnerEngine::RunOneUpdateLocked() {
   window_.mean_q += diagnostics.mean_q;
   window_.mean_abs_td += diagnostics.mean_abs_td;
   window_.gradient_norm += diagnostics.gradient_norm;
-  window_.agent_q.resize(diagnostics.agent_mean_q.size(), 0.0);
-  window_.agent_target_max.resize(diagnostics.agent_mean_target_max.size(), 0.0);
-  for (size_t j = 0; j < diagnostics.agent_mean_q.size(); ++j) window_.agent_q[j] += diagnostics.agent_mean_q[j];
-  for (size_t j = 0; j < diagnostics.agent_mean_target_max.size(); ++j) {
-    window_.agent_target_max[j] += diagnostics.agent_mean_target_max[j];
+  for (auto [sum, value] : {std::pair{&window_.agent_q, &diagnostics.agent_mean_q},
+                             std::pair{&window_.agent_target_max, &diagnostics.agent_mean_target_max}}) {
+    sum->resize(value->size(), 0.0);
+    for (size_t j = 0; j < value->size(); ++j) (*sum)[j] += (*value)[j];
   }
   last_update_ = std::move(diagnostics);
   const int64_t updates = TotalUpdatesLocked();

@@ -86,7 +86,7 @@ Status LearnerMetrics::AppendLearner(const LearnerRow& row) {
       Int(row.updates),      Int(row.env_steps),         Int(row.replay_size),        CsvNumber(row.loss),
       CsvNumber(row.mean_q), CsvNumber(row.mean_abs_td), CsvNumber(row.gradient_norm)};
   for (double c : row.team_weights) fields.push_back(CsvNumber(c));
-  // One field per agent whatever the row holds (a row written before any update has no per-agent values).
+  // One field per agent whatever the row holds: a row without per-agent values gets empty fields.
   const size_t agents = row.team_weights.size();
   for (const std::vector<double>* per_agent : {&row.agent_mean_q, &row.agent_mean_target_max}) {
     for (size_t j = 0; j < agents; ++j) fields.push_back(j < per_agent->size() ? CsvNumber((*per_agent)[j]) : "");

@@ -5,9 +5,10 @@
 
 Runs are grouped by algorithm (learner.algorithm of each run's config.textproto) and, within one, by seed
 (run.seed). Writes into --out (default: the current directory): fig2.png + fig2.csv, fig3.png,
-table1.md + table1.csv + table1.png, learner.png + learner.csv (the learners' diagnostics:
-mean Q, |TD error|, loss and c_j against updates, and where a run diverged), and notes.txt (missing data: unfinished runs, fewer seeds than the
-paper's three, absent final tests -- also repeated in table1.md and on stdout).
+table1.md + table1.csv + table1.png, learner.png + learner.csv (the learners' diagnostics: mean Q,
+|TD error|, loss, maximisation gap and c_j against updates, and where a run diverged), and notes.txt
+(missing data: unfinished runs, fewer seeds than the paper's three, absent final tests -- also repeated in
+table1.md and on stdout).
 
 Exit codes: 0 written; 2 bad input (a directory that is not a run directory, two runs of the same
 algorithm and seed, no runs); 1 anything else.
