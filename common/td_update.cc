@@ -70,7 +70,7 @@ UpdateDiagnostics TdUpdater<Scalar>::ComputeLossAndGradients(UpdateRule rule,
     agent.target.Coefficients(batch.next_observations[j], &w.target);
     Rng agent_rng = update_rng.Derive(j);
     ActionMaximizer<Scalar> maximizer(agent.target.basis(), options_.maximizer);
-    maximizer.Maximize(w.target.output(), agent_rng, &w.target_max, nullptr);
+    maximizer.Maximize(w.target.output(), agent_rng, &w.target_max, &w.target_argmax);
     agent.prediction.Values(batch.observations[j], batch.actions[j], &w.prediction, &w.phi, &w.q);
   });
 
@@ -78,6 +78,8 @@ UpdateDiagnostics TdUpdater<Scalar>::ComputeLossAndGradients(UpdateRule rule,
   UpdateDiagnostics diag;
   diag.agent_mean_q.resize(n);
   diag.agent_mean_target_max.resize(n);
+  diag.agent_greedy_square.resize(n);
+  diag.agent_greedy_saturation.resize(n);
   diag.agent_gradient_norm.resize(n);
   const Scalar gamma = Scalar(options_.gamma);
   const Vector<Scalar> discount = gamma * (Vector<Scalar>::Ones(b) - batch.terminals);  // (B)
@@ -85,6 +87,10 @@ UpdateDiagnostics TdUpdater<Scalar>::ComputeLossAndGradients(UpdateRule rule,
   for (int j = 0; j < n; ++j) {
     diag.agent_mean_q[j] = double(agents_[j].q.mean());
     diag.agent_mean_target_max[j] = double(agents_[j].target_max.mean());
+    const Matrix<Scalar>& greedy = agents_[j].target_argmax;
+    diag.agent_greedy_square[j] = double(greedy.squaredNorm()) / double(greedy.size());
+    diag.agent_greedy_saturation[j] =
+        double((greedy.array().abs() >= Scalar(kSaturatedAction)).count()) / double(greedy.size());
     q_sum += diag.agent_mean_q[j];
   }
   diag.mean_q = q_sum / n;

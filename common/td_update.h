@@ -77,8 +77,17 @@ struct UpdateDiagnostics {
   double gradient_norm = 0;  // L2 norm of all agents' gradients together
   std::vector<double> agent_mean_q;           // per agent
   std::vector<double> agent_mean_target_max;  // per agent: mean of max_a' Q_j^target(s'_j, a')
+  // Per agent, statistics of the maximising action a'* = argmax_a' Q_j^target(s'_j, a') (agent j's greedy
+  // action by its target network at the replayed next states), over batch and action dimensions:
+  // the mean of a'*^2 (1/3 for actions uniform in the box, 1 with every component at a bound) and the
+  // fraction of components with |a'*| >= kSaturatedAction (0.1 for uniform actions).
+  std::vector<double> agent_greedy_square;
+  std::vector<double> agent_greedy_saturation;
   std::vector<double> agent_gradient_norm;    // per agent
 };
+
+// |a| at or above which an action component counts as saturated in UpdateDiagnostics.
+inline constexpr double kSaturatedAction = 0.9;
 
 enum class UpdateRule { kRelational, kIndependent };
 
@@ -113,6 +122,7 @@ class TdUpdater {
     Matrix<Scalar> phi;             // (K x B) phi(a_j)
     Vector<Scalar> q;               // (B) Q_j(s_j, a_j)
     Vector<Scalar> target_max;      // (B) max_a' Q_j^target(s'_j, a')
+    Matrix<Scalar> target_argmax;   // (action_dim x B) the maximising a'
     Vector<Scalar> d_q;             // (B) dLoss/dQ_j
     Matrix<Scalar> d_coefficients;  // (K x B)
     Vector<Scalar> gradient;        // (num_parameters)

@@ -318,7 +318,9 @@ void LearnerEngine::RunOneUpdateLocked() {
   window_.mean_abs_td += diagnostics.mean_abs_td;
   window_.gradient_norm += diagnostics.gradient_norm;
   for (auto [sum, value] : {std::pair{&window_.agent_q, &diagnostics.agent_mean_q},
-                             std::pair{&window_.agent_target_max, &diagnostics.agent_mean_target_max}}) {
+                             std::pair{&window_.agent_target_max, &diagnostics.agent_mean_target_max},
+                             std::pair{&window_.agent_greedy_square, &diagnostics.agent_greedy_square},
+                             std::pair{&window_.agent_greedy_saturation, &diagnostics.agent_greedy_saturation}}) {
     sum->resize(value->size(), 0.0);
     for (size_t j = 0; j < value->size(); ++j) (*sum)[j] += (*value)[j];
   }
@@ -338,6 +340,8 @@ void LearnerEngine::RunOneUpdateLocked() {
     row.gradient_norm = window_.gradient_norm / n;
     for (double q : window_.agent_q) row.agent_mean_q.push_back(q / n);
     for (double m : window_.agent_target_max) row.agent_mean_target_max.push_back(m / n);
+    for (double a2 : window_.agent_greedy_square) row.agent_greedy_square.push_back(a2 / n);
+    for (double f : window_.agent_greedy_saturation) row.agent_greedy_saturation.push_back(f / n);
     row.team_weights = graph.team_weights();
     if (algorithm_ == config::LearnerConfig::IQF) row.team_weights.assign(options_.shape.num_agents, 1.0);
     row.updates_per_second = seconds > 0 ? n / seconds : 0;

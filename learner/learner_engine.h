@@ -239,7 +239,8 @@ class LearnerEngine {
   struct Window {
     int64_t updates = 0;
     double loss = 0, mean_q = 0, mean_abs_td = 0, gradient_norm = 0;
-    std::vector<double> agent_q, agent_target_max;  // per agent; empty until the first update
+    // Per agent; empty until the first update.
+    std::vector<double> agent_q, agent_target_max, agent_greedy_square, agent_greedy_saturation;
     double policy_lag = 0;
     int64_t lag_batches = 0;
     std::chrono::steady_clock::time_point start = std::chrono::steady_clock::now();

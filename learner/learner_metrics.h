@@ -46,6 +46,11 @@ struct LearnerRow {
   // max_a' Q_j^target(s'_j, a') at the next states (target_max_j). target_max_j - q_j well above
   // (r_team's share) / (1 - gamma) is the maximisation overestimation that bootstrapping compounds.
   std::vector<double> agent_mean_q, agent_mean_target_max;
+  // Per agent j, means over the batches of the greedy action a'* = argmax_a' Q_j^target(s'_j, a'):
+  // greedy_a2_j = mean a'*^2 (1/3 if a'* were uniform in the box, 1 at its corners) and greedy_sat_j =
+  // fraction of components with |a'*| >= 0.9 (0.1 if uniform). For a broken leg under zero_action every
+  // replayed action is 0, so its a'* is wherever an unconstrained quadratic happens to peak.
+  std::vector<double> agent_greedy_square, agent_greedy_saturation;
   double updates_per_second = 0;     // wall clock, since the previous row
   double policy_lag = 0;             // mean over accepted batches since the previous row, in versions
   uint64_t weights_version = 0;

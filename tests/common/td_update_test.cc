@@ -214,5 +214,36 @@ TEST(TdUpdateTest, DiagnosticsReportLossQAndGradientNorms) {
   EXPECT_NEAR(d.mean_q, 0.5 * (d.agent_mean_q[0] + d.agent_mean_q[1]), 1e-12);
 }
 
+TEST(TdUpdateTest, GreedyActionStatisticsAreThoseOfTheTargetNetworksMaximisingActions) {
+  auto team = SmallTeam<double>(2, 21);
+  const JointBatch<double> batch = RandomBatch<double>(2, 4, 32, 22);
+  UpdateOptions options;
+  options.maximizer.method = MaximizerMethod::kExactQuadratic;
+  TdUpdater<double> updater(options, nullptr);
+  Rng rng(5);
+  const UpdateDiagnostics d = updater.ComputeLossAndGradients(UpdateRule::kIndependent, team, batch, {}, rng);
+  ASSERT_EQ(d.agent_greedy_square.size(), 2u);
+  ASSERT_EQ(d.agent_greedy_saturation.size(), 2u);
+  for (int j = 0; j < 2; ++j) {
+    MlpWorkspace<double> ws;
+    team[j].target.Coefficients(batch.next_observations[j], &ws);
+    ActionMaximizer<double> exact(team[j].target.basis(), {MaximizerMethod::kExactQuadratic});
+    Rng unused(0);
+    Vector<double> max_q;
+    Matrix<double> argmax;
+    exact.Maximize(ws.output(), unused, &max_q, &argmax);
+    double square = 0;
+    int saturated = 0;
+    for (Eigen::Index i = 0; i < argmax.size(); ++i) {
+      square += argmax.data()[i] * argmax.data()[i];
+      saturated += std::abs(argmax.data()[i]) >= kSaturatedAction;
+    }
+    EXPECT_NEAR(d.agent_greedy_square[j], square / double(argmax.size()), 1e-12) << "agent " << j;
+    EXPECT_DOUBLE_EQ(d.agent_greedy_saturation[j], saturated / double(argmax.size())) << "agent " << j;
+    EXPECT_GT(d.agent_greedy_square[j], 0.0);
+    EXPECT_LE(d.agent_greedy_square[j], 1.0);
+  }
+}
+
 }  // namespace
 }  // namespace rqf

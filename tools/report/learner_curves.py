@@ -6,7 +6,9 @@
 Panels against updates: the mean predicted Q (over agents and batch), the mean |TD error|, the loss (log
 scale), the maximisation gap (mean over agents of target_max_j - q_j: how far the target network's best
 action at s' lies above the prediction at the replayed action; present in learner.csv files that have the
-per-agent columns) and the team weights c_j of the graph in force. A vertical line marks the update at which a run's
+per-agent columns), the team weights c_j of the graph in force and, per agent, the mean square of the
+target network's maximising action a'* (greedy_a2_j: 1/3 if a'* were uniform in the action box, 1 with every
+component at a bound; in learner.csv files that have it). A vertical line marks the update at which a run's
 c_j changed (the graph switch at the malfunction). rqf-report draws the same figure for its runs
 (learner.png); this entry point compares arbitrary learner.csv files, e.g. runs that differ in one setting.
 
@@ -48,11 +50,14 @@ class LearnerCurve:
         agents = [c[2:] for c in self.team_weight_columns]
         per_agent = tuple(f"{kind}_{j}" for kind in ("q", "target_max") for j in agents)
         self.has_per_agent = bool(agents) and all(c in rows[0] for c in per_agent)
+        greedy = tuple(f"greedy_a2_{j}" for j in agents)
+        self.has_greedy = bool(agents) and all(c in rows[0] for c in greedy)
+        optional = (per_agent if self.has_per_agent else ()) + (greedy if self.has_greedy else ())
         self.columns = {}
-        for name in REQUIRED_COLUMNS + tuple(self.team_weight_columns) + (per_agent if self.has_per_agent else ()):
+        for name in REQUIRED_COLUMNS + tuple(self.team_weight_columns) + optional:
             values = []
             for line, row in enumerate(rows, start=2):
-                if row[name] == "" and name in per_agent:  # a row written before the first update
+                if row[name] == "" and name in optional:  # a row written before the first update
                     values.append(float("nan"))
                     continue
                 try:
@@ -72,6 +77,12 @@ class LearnerCurve:
         agents = [c[2:] for c in self.team_weight_columns]
         return [sum(self.columns[f"target_max_{j}"][k] - self.columns[f"q_{j}"][k] for j in agents) / len(agents)
                 for k in range(len(self.updates))]
+
+    def greedy_square(self):
+        """{agent: per row greedy_a2_agent}; None without the greedy_a2_j columns."""
+        if not self.has_greedy:
+            return None
+        return {c[2:]: self.columns[f"greedy_a2_{c[2:]}"] for c in self.team_weight_columns}
 
     def graph_switches(self):
         """Updates at which the team weights c_j differ from the previous row's."""
@@ -98,8 +109,9 @@ def write_learner_curves(curves, png_path, csv_path=None):
               (axes[0][1], "mean_abs_td", "mean |TD error|", "log"),
               (axes[1][0], "loss", "loss", "log"),
               (axes[1][1], "gap", "maximisation gap: mean_j (target_max_j - q_j)", "symlog"),
-              (axes[2][0], None, "team weights c_j", "linear"))
-    axes[2][1].axis("off")
+              (axes[2][0], None, "team weights c_j", "linear"),
+              (axes[2][1], "greedy", "greedy action: mean a'*^2 per agent (1/3 = uniform)", "linear"))
+    axes[2][1].axhline(1 / 3, color="grey", lw=0.8, ls=":")
     for k, curve in enumerate(curves):
         color = f"C{k}"
         for ax, column, _, _ in panels:
@@ -107,6 +119,10 @@ def write_learner_curves(curves, png_path, csv_path=None):
                 gap = curve.maximisation_gap()
                 if gap is not None:
                     ax.plot(curve.updates, gap, color=color, lw=1.0, label=curve.label)
+            elif column == "greedy":
+                for m, (agent, values) in enumerate((curve.greedy_square() or {}).items()):
+                    ax.plot(curve.updates, values, color=color, lw=1.0, ls=("-", "--", ":", "-.")[m % 4],
+                            label=f"{curve.label} agent {agent}")
             elif column is None:
                 for m, c in enumerate(curve.team_weight_columns):
                     ax.plot(curve.updates, curve.columns[c], color=color, lw=1.0, ls=("-", "--", ":", "-.")[m % 4],
@@ -124,7 +140,8 @@ def write_learner_curves(curves, png_path, csv_path=None):
         else:
             ax.set_yscale(scale)
         ax.grid(alpha=0.3)
-    for ax in (axes[1][1], axes[2][0]):
+    axes[2][1].set_ylim(0, 1.05)
+    for ax in (axes[2][0], axes[2][1]):
         ax.set_xlabel("updates")
         ax.xaxis.set_tick_params(labelbottom=True)
     axes[0][0].legend(fontsize=8)

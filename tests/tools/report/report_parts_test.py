@@ -53,13 +53,14 @@ class StudentTTest(unittest.TestCase):
 
 def write_learner_csv(path, rows, per_agent=False):
     """rows: (updates, loss, mean_q, c_0) -> a learner.csv with the learner's column names; per_agent adds
-    q_j = mean_q and target_max_j = mean_q + updates / 100 for the two agents."""
+    q_j = mean_q, target_max_j = mean_q + updates / 100 and greedy_a2_j = (j + 1) / 4 for the two agents."""
     with open(path, "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["updates", "env_steps", "loss", "mean_q", "mean_abs_td", "grad_norm", "c_0", "c_1"]
-                   + (["q_0", "q_1", "target_max_0", "target_max_1"] if per_agent else []))
+                   + (["q_0", "q_1", "target_max_0", "target_max_1", "greedy_a2_0", "greedy_a2_1"]
+                      if per_agent else []))
         for updates, loss, mean_q, c0 in rows:
-            extra = [mean_q, mean_q, mean_q + updates / 100, mean_q + updates / 100] if per_agent else []
+            extra = [mean_q, mean_q, mean_q + updates / 100, mean_q + updates / 100, 0.25, 0.5] if per_agent else []
             w.writerow([updates, updates * 10, loss, mean_q, loss ** 0.5, 1.0, c0, 0.25] + extra)
 
 
@@ -82,6 +83,11 @@ class LearnerCurvesTest(unittest.TestCase):
     def test_the_maximisation_gap_is_the_mean_over_agents_of_target_max_minus_q(self):
         self.assertEqual(learner_curves.LearnerCurve("b", self.diverging).maximisation_gap(), [1.0, 2.0, 3.0])
         self.assertIsNone(learner_curves.LearnerCurve("a", self.stable).maximisation_gap())
+
+    def test_the_greedy_action_square_is_read_per_agent_where_the_columns_exist(self):
+        self.assertEqual(learner_curves.LearnerCurve("b", self.diverging).greedy_square(),
+                         {"0": [0.25] * 3, "1": [0.5] * 3})
+        self.assertIsNone(learner_curves.LearnerCurve("a", self.stable).greedy_square())
 
     def test_divergence_is_the_first_update_whose_loss_passes_the_threshold(self):
         self.assertEqual(learner_curves.LearnerCurve("b", self.diverging).first_update_above("loss", 1e4), 200)
