@@ -110,7 +110,7 @@ def write_learner_curves(curves, png_path, csv_path=None):
               (axes[1][0], "loss", "loss", "log"),
               (axes[1][1], "gap", "maximisation gap: mean_j (target_max_j - q_j)", "symlog"),
               (axes[2][0], None, "team weights c_j", "linear"),
-              (axes[2][1], "greedy", "greedy action: mean a'*^2 per agent (1/3 = uniform)", "linear"))
+              (axes[2][1], "greedy", "greedy action: mean a'*² per agent (dotted: uniform)", "linear"))
     axes[2][1].axhline(1 / 3, color="grey", lw=0.8, ls=":")
     for k, curve in enumerate(curves):
         color = f"C{k}"
@@ -145,7 +145,7 @@ def write_learner_curves(curves, png_path, csv_path=None):
         ax.set_xlabel("updates")
         ax.xaxis.set_tick_params(labelbottom=True)
     axes[0][0].legend(fontsize=8)
-    axes[2][0].legend(fontsize=6, ncol=2, loc="center left", bbox_to_anchor=(1.05, 0.5))
+    axes[2][0].legend(fontsize=6, ncol=max(1, len(curves)), loc="center right")
     fig.suptitle("Learner diagnostics (learner.csv); dashed verticals: graph switch", fontsize=10)
     fig.tight_layout()
     fig.savefig(png_path, dpi=120)
