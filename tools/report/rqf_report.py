@@ -6,9 +6,9 @@
 Runs are grouped by algorithm (learner.algorithm of each run's config.textproto) and, within one, by seed
 (run.seed). Writes into --out (default: the current directory): fig2.png + fig2.csv, fig3.png,
 table1.md + table1.csv + table1.png, learner.png + learner.csv (the learners' diagnostics: mean Q,
-|TD error|, loss, maximisation gap and c_j against updates, and where a run diverged), and notes.txt
-(missing data: unfinished runs, fewer seeds than the paper's three, absent final tests -- also repeated in
-table1.md and on stdout).
+|TD error|, loss, maximisation gap, c_j and greedy-action statistics against updates, and where a run
+diverged), and notes.txt (missing data: unfinished runs, fewer seeds than the paper's three, absent final
+tests; learner hyperparameters other than the paper's -- also repeated in table1.md and on stdout).
 
 Exit codes: 0 written; 2 bad input (a directory that is not a run directory, two runs of the same
 algorithm and seed, no runs); 1 anything else.
@@ -20,7 +20,7 @@ import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
-from paper_table import PAPER_RUNS, PAPER_TEST_EPISODES  # noqa: E402
+from paper_table import PAPER_LEARNER, PAPER_RUNS, PAPER_TEST_EPISODES  # noqa: E402
 from run_data import RunData, RunDirError  # noqa: E402
 
 
@@ -34,6 +34,24 @@ def group_runs(runs):
         groups.setdefault(run.algorithm, []).append(run)
     order = sorted(groups, key=lambda a: ({"IQF": 0, "RQF": 1}.get(a, 2), a))
     return {a: sorted(groups[a], key=lambda r: r.seed) for a in order}
+
+
+def paper_setting_notes(algorithm, runs):
+    """Notes on the learner hyperparameters in which an algorithm's runs differ from the paper's (PAPER_LEARNER):
+    one line per field, naming the runs unless all of them share the value. A field absent from a config has
+    the schema's default, which is the paper's."""
+    notes = []
+    for field, paper in PAPER_LEARNER.items():
+        values = {run.name: run.config.path(field, paper) for run in runs}
+        differing = {name: v for name, v in values.items() if float(v) != float(paper)}
+        if not differing:
+            continue
+        if len(differing) == len(runs) and len(set(differing.values())) == 1:
+            notes.append(f"{algorithm}: {field} = {next(iter(differing.values()))} in every run "
+                         f"(the paper's: {paper})")
+        else:
+            notes.extend(f"{name}: {field} = {v} (the paper's: {paper})" for name, v in differing.items())
+    return notes
 
 
 def missing_data_notes(groups):
@@ -58,6 +76,7 @@ def missing_data_notes(groups):
                 elif test.episodes != PAPER_TEST_EPISODES:
                     notes.append(f"{run.name}: the final test {label} the malfunction has {test.episodes} "
                                  f"episodes (the paper: {PAPER_TEST_EPISODES})")
+        notes.extend(paper_setting_notes(algorithm, runs))
         malfunction_sets = {tuple(r.malfunctions) for r in runs}
         if len(malfunction_sets) > 1:
             notes.append(f"{algorithm}: the runs break the leg at different episodes {sorted(malfunction_sets)}")

@@ -13,6 +13,7 @@ sys.path.insert(0, os.environ.get("RQF_REPORT_DIR", os.path.join(os.path.dirname
                                                                  "tools", "report")))
 
 import learner_curves  # noqa: E402
+import rqf_report  # noqa: E402
 import seed_statistics  # noqa: E402
 import textproto  # noqa: E402
 
@@ -62,6 +63,25 @@ def write_learner_csv(path, rows, per_agent=False):
         for updates, loss, mean_q, c0 in rows:
             extra = [mean_q, mean_q, mean_q + updates / 100, mean_q + updates / 100, 0.25, 0.5] if per_agent else []
             w.writerow([updates, updates * 10, loss, mean_q, loss ** 0.5, 1.0, c0, 0.25] + extra)
+
+
+class FakeRun:
+    def __init__(self, name, config_text):
+        self.name = name
+        self.config = textproto.parse(config_text)
+
+
+class PaperSettingNotesTest(unittest.TestCase):
+    def test_the_papers_settings_give_no_note_and_absent_fields_count_as_the_defaults(self):
+        runs = [FakeRun("RQF-seed1", "learner { gamma: 0.99 batch_size: 512 }"), FakeRun("RQF-seed2", "")]
+        self.assertEqual(rqf_report.paper_setting_notes("RQF", runs), [])
+
+    def test_a_value_all_runs_share_is_one_line_and_others_name_the_runs(self):
+        runs = [FakeRun("RQF-seed1", "learner { gamma: 0.95 tau: 0.05 }"),
+                FakeRun("RQF-seed2", "learner { gamma: 0.95 }")]
+        self.assertEqual(rqf_report.paper_setting_notes("RQF", runs),
+                         ["RQF: learner.gamma = 0.95 in every run (the paper's: 0.99)",
+                          "RQF-seed1: learner.tau = 0.05 (the paper's: 0.01)"])
 
 
 class LearnerCurvesTest(unittest.TestCase):

@@ -125,6 +125,8 @@ class ReportTest(unittest.TestCase):
         self.assertIn("IQF: 1 seed(s) [1], the paper has 3 runs; no confidence interval with one seed", notes)
         self.assertIn("RQF: 2 seed(s) [1, 2], the paper has 3 runs", notes)
         self.assertIn("final test before the malfunction has 10 episodes (the paper: 1000)", notes)
+        # The smoke config's batch is not the paper's: the report says so rather than passing for it.
+        self.assertIn("RQF: learner.batch_size = 128 in every run (the paper's: 512)", notes)
 
     def test_an_unfinished_run_is_stated_not_hidden(self):
         # The first rounds of a real run, as a run stopped early leaves them: no end line in learner.log.
