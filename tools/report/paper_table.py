@@ -14,14 +14,3 @@ PAPER_TABLE1 = {
     "RQF": {"before": {"reward": (663.74, 48.24), "stable": (0.87, 0.05)},
             "after": {"reward": (732.63, 51.19), "stable": (0.88, 0.05)}},
 }
-
-# The paper's learner hyperparameters (its Sec. on the experiment; /work/shared/FACTS.md, "Hyperparameters
-# (paper)"): a run whose config.textproto sets another value is stated in the report's notes, so that a row
-# labelled "RQF" of a variant does not pass for the paper's setting. Dotted config paths (idl/config.proto).
-PAPER_LEARNER = {
-    "learner.gamma": 0.99,
-    "learner.tau": 0.01,
-    "learner.learning_rate": 1e-4,
-    "learner.batch_size": 512,
-    "learner.env_steps_per_update": 10,
-}

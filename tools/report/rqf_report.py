@@ -20,7 +20,8 @@ import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
-from paper_table import PAPER_LEARNER, PAPER_RUNS, PAPER_TEST_EPISODES  # noqa: E402
+from paper_settings import paper_setting_notes  # noqa: E402
+from paper_table import PAPER_RUNS, PAPER_TEST_EPISODES  # noqa: E402
 from run_data import RunData, RunDirError  # noqa: E402
 
 
@@ -34,24 +35,6 @@ def group_runs(runs):
         groups.setdefault(run.algorithm, []).append(run)
     order = sorted(groups, key=lambda a: ({"IQF": 0, "RQF": 1}.get(a, 2), a))
     return {a: sorted(groups[a], key=lambda r: r.seed) for a in order}
-
-
-def paper_setting_notes(algorithm, runs):
-    """Notes on the learner hyperparameters in which an algorithm's runs differ from the paper's (PAPER_LEARNER):
-    one line per field, naming the runs unless all of them share the value. A field absent from a config has
-    the schema's default, which is the paper's."""
-    notes = []
-    for field, paper in PAPER_LEARNER.items():
-        values = {run.name: run.config.path(field, paper) for run in runs}
-        differing = {name: v for name, v in values.items() if float(v) != float(paper)}
-        if not differing:
-            continue
-        if len(differing) == len(runs) and len(set(differing.values())) == 1:
-            notes.append(f"{algorithm}: {field} = {next(iter(differing.values()))} in every run "
-                         f"(the paper's: {paper})")
-        else:
-            notes.extend(f"{name}: {field} = {v} (the paper's: {paper})" for name, v in differing.items())
-    return notes
 
 
 def missing_data_notes(groups):

@@ -13,7 +13,7 @@ sys.path.insert(0, os.environ.get("RQF_REPORT_DIR", os.path.join(os.path.dirname
                                                                  "tools", "report")))
 
 import learner_curves  # noqa: E402
-import rqf_report  # noqa: E402
+import paper_settings  # noqa: E402
 import seed_statistics  # noqa: E402
 import textproto  # noqa: E402
 
@@ -74,12 +74,12 @@ class FakeRun:
 class PaperSettingNotesTest(unittest.TestCase):
     def test_the_papers_settings_give_no_note_and_absent_fields_count_as_the_defaults(self):
         runs = [FakeRun("RQF-seed1", "learner { gamma: 0.99 batch_size: 512 }"), FakeRun("RQF-seed2", "")]
-        self.assertEqual(rqf_report.paper_setting_notes("RQF", runs), [])
+        self.assertEqual(paper_settings.paper_setting_notes("RQF", runs), [])
 
     def test_a_value_all_runs_share_is_one_line_and_others_name_the_runs(self):
         runs = [FakeRun("RQF-seed1", "learner { gamma: 0.95 tau: 0.05 }"),
                 FakeRun("RQF-seed2", "learner { gamma: 0.95 }")]
-        self.assertEqual(rqf_report.paper_setting_notes("RQF", runs),
+        self.assertEqual(paper_settings.paper_setting_notes("RQF", runs),
                          ["RQF: learner.gamma = 0.95 in every run (the paper's: 0.99)",
                           "RQF-seed1: learner.tau = 0.05 (the paper's: 0.01)"])
 
