@@ -85,6 +85,17 @@ TEST(TdUpdateTest, IndependentLossGradientMatchesFiniteDifferences) {
   ExpectLossGradientMatchesFiniteDifferences(UpdateRule::kIndependent);
 }
 
+// max_a' Q^target(s', a') of one agent at the batch's next states, and its maximising actions, by the exact
+// (deterministic) maximiser.
+void ExactTargetMax(const AgentNetworks<double>& agent, const Matrix<double>& next_observations,
+                    Vector<double>* max_q, Matrix<double>* argmax) {
+  MlpWorkspace<double> ws;
+  agent.target.Coefficients(next_observations, &ws);
+  ActionMaximizer<double> exact(agent.target.basis(), {MaximizerMethod::kExactQuadratic});
+  Rng unused(0);
+  exact.Maximize(ws.output(), unused, max_q, argmax);
+}
+
 // Recomputes the TD loss from the agents' Q values by hand, with the exact (deterministic) maximiser.
 double HandLoss(const std::vector<AgentNetworks<double>>& team, const JointBatch<double>& batch,
                 const std::vector<double>& weights, double gamma) {
@@ -95,10 +106,7 @@ double HandLoss(const std::vector<AgentNetworks<double>>& team, const JointBatch
     Matrix<double> phi;
     Vector<double> q, max_q;
     team[j].prediction.Values(batch.observations[j], batch.actions[j], &ws, &phi, &q);
-    team[j].target.Coefficients(batch.next_observations[j], &ws);
-    ActionMaximizer<double> exact(team[j].target.basis(), {MaximizerMethod::kExactQuadratic});
-    Rng unused(0);
-    exact.Maximize(ws.output(), unused, &max_q, nullptr);
+    ExactTargetMax(team[j], batch.next_observations[j], &max_q, nullptr);
     q_team += weights[j] * q;
     bootstrap += weights[j] * max_q;
   }
@@ -225,13 +233,9 @@ TEST(TdUpdateTest, GreedyActionStatisticsAreThoseOfTheTargetNetworksMaximisingAc
   ASSERT_EQ(d.agent_greedy_square.size(), 2u);
   ASSERT_EQ(d.agent_greedy_saturation.size(), 2u);
   for (int j = 0; j < 2; ++j) {
-    MlpWorkspace<double> ws;
-    team[j].target.Coefficients(batch.next_observations[j], &ws);
-    ActionMaximizer<double> exact(team[j].target.basis(), {MaximizerMethod::kExactQuadratic});
-    Rng unused(0);
     Vector<double> max_q;
     Matrix<double> argmax;
-    exact.Maximize(ws.output(), unused, &max_q, &argmax);
+    ExactTargetMax(team[j], batch.next_observations[j], &max_q, &argmax);
     double square = 0;
     int saturated = 0;
     for (Eigen::Index i = 0; i < argmax.size(); ++i) {
