@@ -4,6 +4,9 @@ at seed 1".
 
   window_means.py LEARNER_CSV LO:HI [LO:HI ...]   (rows with LO < updates <= HI; four agents)
 """
+
+import csv
+import sys
 path, windows = sys.argv[1], sys.argv[2:]
 rows = list(csv.DictReader(open(path)))
 for w in windows:
