@@ -13,8 +13,9 @@ packages=(
   libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools default-jre-headless
   # a second DDS implementation, for the interoperability test of the wire types
   cyclonedds-dev cyclonedds-tools
-  # physics: MuJoCo 2.2 (its CMake target needs qhull's headers)
-  libmujoco-dev libqhull-dev
+  # physics: MuJoCo 2.2. Its CMake package calls find_dependency(OpenGL), which needs the GL, OpenGL and GLX
+  # development files, and its target needs qhull's headers
+  libmujoco-dev libqhull-dev libgl-dev libopengl-dev libglx-dev
   # on-disk schemas, logging, command lines
   libprotobuf-dev protobuf-compiler libspdlog-dev libfmt-dev libcli11-dev
   # tests and benchmarks
