@@ -1,8 +1,10 @@
 #include "common/action_maximizer.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <limits>
+#include <vector>
 
 #include <Eigen/LU>
 #include <spdlog/spdlog.h>
@@ -88,6 +90,36 @@ void ActionMaximizer<Scalar>::MaximizeByRandomSearch(const MatrixRef<Scalar>& co
       // Without the index Eigen vectorises the reduction.
       best_values->segment(begin, n) = values.colwise().maxCoeff().transpose();
     }
+  }
+}
+
+template <typename Scalar>
+void ActionMaximizer<Scalar>::TopMean(const MatrixRef<Scalar>& coefficients, int top_count, Rng& rng,
+                                      Vector<Scalar>* mean_values, Matrix<Scalar>* best_actions) const {
+  if (spec_.method != MaximizerMethod::kRandomSearch || top_count < 1 || top_count > spec_.num_samples) {
+    spdlog::critical("ActionMaximizer::TopMean: the mean of the top {} of {} samples ({})", top_count,
+                     spec_.num_samples, MaximizerMethodName(spec_.method));
+    std::abort();
+  }
+  const Matrix<Scalar> candidates = SampleCandidates(rng);               // (d x M)
+  const Matrix<Scalar> phi_t = basis_.Evaluate(candidates).transpose();  // (M x K)
+  const Eigen::Index batch = coefficients.cols();
+  mean_values->resize(batch);
+  if (best_actions) best_actions->resize(basis_.action_dim(), batch);
+  Matrix<Scalar> values;             // (M x 1): one state's values at a time
+  std::vector<Eigen::Index> order;  // candidate indices, the top_count best first after partial sorting
+  order.resize(phi_t.rows());
+  for (Eigen::Index b = 0; b < batch; ++b) {
+    values.noalias() = phi_t * coefficients.col(b);
+    for (Eigen::Index i = 0; i < Eigen::Index(order.size()); ++i) order[i] = i;
+    // Ties are broken by index, so the result does not depend on the sort's internals.
+    std::partial_sort(order.begin(), order.begin() + top_count, order.end(), [&](Eigen::Index x, Eigen::Index y) {
+      return values(x, 0) > values(y, 0) || (values(x, 0) == values(y, 0) && x < y);
+    });
+    double sum = 0.0;  // in the order of rank, so deterministic
+    for (int k = 0; k < top_count; ++k) sum += double(values(order[k], 0));
+    (*mean_values)[b] = Scalar(sum / top_count);
+    if (best_actions) best_actions->col(b) = candidates.col(order[0]);
   }
 }
 

@@ -46,6 +46,13 @@ class ActionMaximizer {
   void Maximize(const MatrixRef<Scalar>& coefficients, Rng& rng, Vector<Scalar>* best_values,
                 Matrix<Scalar>* best_actions) const;
 
+  // Random search only: the mean of the `top_count` largest of the M sampled values of each state
+  // (the Q-functionals code's TD3-style "quantile" bootstrap; top_count = 1 is Maximize's value), written
+  // into mean_values (B), and the best sampled action into best_actions (action_dim x B) when not null.
+  // The candidates are drawn from `rng` exactly as Maximize draws them. REQUIRES: 1 <= top_count <= M.
+  void TopMean(const MatrixRef<Scalar>& coefficients, int top_count, Rng& rng, Vector<Scalar>* mean_values,
+               Matrix<Scalar>* best_actions) const;
+
   // Draws M candidate actions uniformly from [-1, 1]^d: (action_dim x M).
   Matrix<Scalar> SampleCandidates(Rng& rng) const;
 

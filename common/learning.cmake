@@ -9,6 +9,7 @@ add_library(rqf_core
   action_maximizer.cc
   relational_graph.cc
   thread_pool.cc
+  td_loss.cc
   td_update.cc
 )
 target_link_libraries(rqf_core PUBLIC Eigen3::Eigen spdlog::spdlog Threads::Threads)

@@ -1,11 +1,47 @@
 #include "common/td_update.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <string>
 
 #include <spdlog/spdlog.h>
 
 namespace rqf {
+
+const char* BootstrapTargetName(BootstrapTarget target) {
+  switch (target) {
+    case BootstrapTarget::kMax:
+      return "max";
+    case BootstrapTarget::kDouble:
+      return "double";
+    case BootstrapTarget::kTopFractionMean:
+      return "top_fraction_mean";
+  }
+  return "unknown";
+}
+
+int UpdateOptions::TopCount() const {
+  return std::max(1, int(std::lround(top_fraction * maximizer.num_samples)));
+}
+
+std::string UpdateOptions::Validate(const BasisSpec& basis) const {
+  if (std::string error = maximizer.Validate(basis); !error.empty()) return error;
+  if (loss.kind == TdLoss::kHuber && !(loss.huber_delta > 0)) {
+    return "loss.huber_delta must be > 0, got " + std::to_string(loss.huber_delta);
+  }
+  if (target == BootstrapTarget::kTopFractionMean) {
+    if (maximizer.method != MaximizerMethod::kRandomSearch) {
+      return "target top_fraction_mean needs the random-search maximizer";
+    }
+    if (!(top_fraction > 0 && top_fraction <= 1)) {
+      return "top_fraction must be in (0, 1], got " + std::to_string(top_fraction);
+    }
+  }
+  if (!(max_gradient_norm >= 0)) return "max_gradient_norm must be >= 0, got " + std::to_string(max_gradient_norm);
+  if (!(reward_clip >= 0)) return "reward_clip must be >= 0, got " + std::to_string(reward_clip);
+  return "";
+}
 
 template <typename Scalar>
 AgentNetworks<Scalar>::AgentNetworks(const QFunctionalSpec& spec, const AdamOptions& adam, Rng& rng)
@@ -62,7 +98,8 @@ UpdateDiagnostics TdUpdater<Scalar>::ComputeLossAndGradients(UpdateRule rule,
   agents_.resize(n);
   const Rng update_rng(rng.Next());  // one draw per update; agent streams derive from it
 
-  // Phase 1, per agent: the target's max over actions at s', and the prediction's Q(s, a).
+  // Phase 1, per agent: the bootstrap value at s' (the target's max over actions with the paper's rule),
+  // and the prediction's Q(s, a).
   ParallelForAgents(n, [&](int j) {
     AgentWorkspace& w = agents_[j];
     const AgentNetworks<Scalar>& agent = team[j];
@@ -70,7 +107,22 @@ UpdateDiagnostics TdUpdater<Scalar>::ComputeLossAndGradients(UpdateRule rule,
     agent.target.Coefficients(batch.next_observations[j], &w.target);
     Rng agent_rng = update_rng.Derive(j);
     ActionMaximizer<Scalar> maximizer(agent.target.basis(), options_.maximizer);
-    maximizer.Maximize(w.target.output(), agent_rng, &w.target_max, &w.target_argmax);
+    switch (options_.target) {
+      case BootstrapTarget::kMax:
+        maximizer.Maximize(w.target.output(), agent_rng, &w.target_max, &w.target_argmax);
+        break;
+      case BootstrapTarget::kDouble: {
+        // a'* by the prediction network, its value by the target network: c^target(s') . phi(a'*).
+        agent.prediction.Coefficients(batch.next_observations[j], &w.next_prediction);
+        maximizer.Maximize(w.next_prediction.output(), agent_rng, &w.double_max, &w.target_argmax);
+        agent.target.basis().Evaluate(w.target_argmax, &w.phi_argmax);
+        w.target_max = w.phi_argmax.cwiseProduct(w.target.output()).colwise().sum().transpose();
+        break;
+      }
+      case BootstrapTarget::kTopFractionMean:
+        maximizer.TopMean(w.target.output(), options_.TopCount(), agent_rng, &w.target_max, &w.target_argmax);
+        break;
+    }
     agent.prediction.Values(batch.observations[j], batch.actions[j], &w.prediction, &w.phi, &w.q);
   });
 
@@ -83,6 +135,10 @@ UpdateDiagnostics TdUpdater<Scalar>::ComputeLossAndGradients(UpdateRule rule,
   diag.agent_gradient_norm.resize(n);
   const Scalar gamma = Scalar(options_.gamma);
   const Vector<Scalar> discount = gamma * (Vector<Scalar>::Ones(b) - batch.terminals);  // (B)
+  const Scalar clip = Scalar(options_.reward_clip);
+  const Vector<Scalar> rewards =
+      clip > 0 ? Vector<Scalar>(batch.rewards.array().max(-clip).min(clip).matrix()) : batch.rewards;  // (B)
+  Vector<Scalar> d_loss;  // (B) dLoss/d(y - Q)
   double q_sum = 0.0;
   for (int j = 0; j < n; ++j) {
     diag.agent_mean_q[j] = double(agents_[j].q.mean());
@@ -102,17 +158,18 @@ UpdateDiagnostics TdUpdater<Scalar>::ComputeLossAndGradients(UpdateRule rule,
       bootstrap += c * agents_[j].target_max;
       q_team += c * agents_[j].q;
     }
-    const Vector<Scalar> td = batch.rewards + discount.cwiseProduct(bootstrap) - q_team;  // y - Q_team
-    diag.loss = double(td.squaredNorm()) / b;
+    const Vector<Scalar> td = rewards + discount.cwiseProduct(bootstrap) - q_team;  // y - Q_team
+    diag.loss = TdLossAndGradient(options_.loss, td, &d_loss);
     diag.mean_abs_td = double(td.cwiseAbs().mean());
-    for (int j = 0; j < n; ++j) agents_[j].d_q = (Scalar(-2) * Scalar(team_weights[j]) / Scalar(b)) * td;
+    // dQ_team/dQ_j = c_j, and y is a constant (no gradient through the target).
+    for (int j = 0; j < n; ++j) agents_[j].d_q = -Scalar(team_weights[j]) * d_loss;
   } else {
     double loss = 0.0, abs_td = 0.0;
     for (int j = 0; j < n; ++j) {
-      const Vector<Scalar> td = batch.rewards + discount.cwiseProduct(agents_[j].target_max) - agents_[j].q;
-      loss += double(td.squaredNorm()) / b;
+      const Vector<Scalar> td = rewards + discount.cwiseProduct(agents_[j].target_max) - agents_[j].q;
+      loss += TdLossAndGradient(options_.loss, td, &d_loss);
       abs_td += double(td.cwiseAbs().mean());
-      agents_[j].d_q = (Scalar(-2) / Scalar(b)) * td;
+      agents_[j].d_q = -d_loss;
     }
     diag.loss = loss;
     diag.mean_abs_td = abs_td / n;
@@ -136,6 +193,11 @@ UpdateDiagnostics TdUpdater<Scalar>::ComputeLossAndGradients(UpdateRule rule,
     total2 += norm2;
   }
   diag.gradient_norm = std::sqrt(total2);
+  if (options_.max_gradient_norm > 0 && diag.gradient_norm > options_.max_gradient_norm) {
+    const Scalar scale = Scalar(options_.max_gradient_norm / diag.gradient_norm);
+    for (int j = 0; j < n; ++j) agents_[j].gradient *= scale;
+    diag.gradient_clipped = true;
+  }
   return diag;
 }
 

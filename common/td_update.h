@@ -15,6 +15,14 @@
 //   loss_j = mean_batch (y_j - Q_j(s_j, a_j))^2.
 // "sum" (VDN / Mixed Q-Functionals) is RQF with RelationalGraph::Identity.
 // A time-limit end is NOT terminal: the target still bootstraps; only a flip sets terminal = 1.
+//
+// Stabilisers (UpdateOptions; none is in the paper, every default is the paper's rule), for every rule alike:
+//   loss       (y - Q)^2 or Huber (common/td_loss.h) on the team's TD error (RQF, sum) or each agent's (IQF);
+//   target     the bootstrap value V_j(s'_j) that replaces max_a' Q_j^target(s'_j, a') above:
+//              kMax, kDouble (a'* = argmax of the prediction network at s'_j, valued by the target network),
+//              kTopFractionMean (the mean of the best top_fraction of the random search's sampled values);
+//   reward_clip  r clipped to [-reward_clip, reward_clip] in y;
+//   max_gradient_norm  all trained agents' gradients scaled together so that their global L2 norm is at most it.
 // An agent whose team weight is 0 is outside the loss: like a PyTorch parameter without a gradient,
 // its optimiser does not step and its prediction weights stay unchanged (its target still soft-updates).
 #pragma once
@@ -28,6 +36,7 @@
 #include "common/q_functional.h"
 #include "common/relational_graph.h"
 #include "common/rng.h"
+#include "common/td_loss.h"
 #include "common/thread_pool.h"
 
 namespace rqf {
@@ -63,10 +72,25 @@ struct JointBatch {
   void Resize(int num_agents, int obs_dim, int action_dim, int batch_size);
 };
 
+// The bootstrap value of an agent at s'.
+enum class BootstrapTarget { kMax, kDouble, kTopFractionMean };
+
+const char* BootstrapTargetName(BootstrapTarget target);
+
 struct UpdateOptions {
   double gamma = 0.99;  // discount
   double tau = 0.01;    // soft target update factor
   MaximizerSpec maximizer;  // how max_a' Q^target is found (1000 random actions by default)
+  TdLossSpec loss;          // squared (paper) or Huber
+  BootstrapTarget target = BootstrapTarget::kMax;
+  double top_fraction = 0.01;    // kTopFractionMean: the mean of max(1, round(top_fraction * M)) samples
+  double max_gradient_norm = 0;  // 0: no clip
+  double reward_clip = 0;        // 0: no clip
+
+  // Empty if the options can be used with `basis`, else a message naming the field.
+  std::string Validate(const BasisSpec& basis) const;
+  // Samples averaged by kTopFractionMean.
+  int TopCount() const;
 };
 
 struct UpdateDiagnostics {
@@ -74,11 +98,14 @@ struct UpdateDiagnostics {
                              // descends its own term)
   double mean_q = 0;         // mean over agents and batch of Q_j(s_j, a_j)
   double mean_abs_td = 0;    // RQF: mean |y - Q_team|; IQF: mean over agents and batch of |y_j - Q_j|
-  double gradient_norm = 0;  // L2 norm of all agents' gradients together
+  double gradient_norm = 0;  // L2 norm of all agents' gradients together, before any clip
+  bool gradient_clipped = false;  // the gradients were scaled down to options.max_gradient_norm
   std::vector<double> agent_mean_q;           // per agent
-  std::vector<double> agent_mean_target_max;  // per agent: mean of max_a' Q_j^target(s'_j, a')
+  std::vector<double> agent_mean_target_max;  // per agent: mean of the bootstrap value V_j(s'_j)
+                                              // (max_a' Q_j^target(s'_j, a') with the paper's target)
   // Per agent, statistics of the maximising action a'* = argmax_a' Q_j^target(s'_j, a') (agent j's greedy
-  // action by its target network at the replayed next states), over batch and action dimensions:
+  // action by its target network at the replayed next states; by its prediction network with kDouble),
+  // over batch and action dimensions:
   // the mean of a'*^2 (1/3 for actions uniform in the box, 1 with every component at a bound) and the
   // fraction of components with |a'*| >= kSaturatedAction (0.1 for uniform actions).
   std::vector<double> agent_greedy_square;
@@ -123,6 +150,9 @@ class TdUpdater {
     Vector<Scalar> q;               // (B) Q_j(s_j, a_j)
     Vector<Scalar> target_max;      // (B) max_a' Q_j^target(s'_j, a')
     Matrix<Scalar> target_argmax;   // (action_dim x B) the maximising a'
+    MlpWorkspace<Scalar> next_prediction;  // kDouble: the prediction network at s'
+    Vector<Scalar> double_max;             // kDouble: (B) the prediction's max, not used further
+    Matrix<Scalar> phi_argmax;             // kDouble: (K x B) phi(a'*)
     Vector<Scalar> d_q;             // (B) dLoss/dQ_j
     Matrix<Scalar> d_coefficients;  // (K x B)
     Vector<Scalar> gradient;        // (num_parameters)

@@ -42,6 +42,23 @@ UpdateOptions UpdateFromConfig(const config::RunConfig& config) {
   update.gamma = config.learner().gamma();
   update.tau = config.learner().tau();
   update.maximizer = MaximizerSpecFromConfig(config);
+  const config::LearnerConfig& learner = config.learner();
+  update.loss.kind = learner.loss() == config::LearnerConfig::HUBER ? TdLoss::kHuber : TdLoss::kSquared;
+  update.loss.huber_delta = learner.huber_delta();
+  switch (learner.target()) {
+    case config::LearnerConfig::DOUBLE:
+      update.target = BootstrapTarget::kDouble;
+      break;
+    case config::LearnerConfig::TOP_FRACTION_MEAN:
+      update.target = BootstrapTarget::kTopFractionMean;
+      break;
+    default:
+      update.target = BootstrapTarget::kMax;
+      break;
+  }
+  update.top_fraction = learner.top_fraction();
+  update.max_gradient_norm = learner.max_gradient_norm();
+  update.reward_clip = learner.reward_clip();
   return update;
 }
 

@@ -156,6 +156,11 @@ void CheckNetwork(Checker& check, const config::RunConfig& config) {
       check.Add("action_maximizer", "needs a method: random_search or exact_quadratic");
       break;
   }
+  if (config.learner().target() == config::LearnerConfig::TOP_FRACTION_MEAN &&
+      maximizer.method_case() != config::ActionMaximizerConfig::kRandomSearch) {
+    check.Add("learner.target", "TOP_FRACTION_MEAN averages the random search's samples: it needs "
+                                "action_maximizer.random_search");
+  }
 }
 
 void CheckLearner(Checker& check, const config::LearnerConfig& learner) {
@@ -185,6 +190,14 @@ void CheckLearner(Checker& check, const config::LearnerConfig& learner) {
               "cannot be true together with learner.lockstep (lockstep schedules updates by insert count)");
   }
   check.IntAtLeast("learner.rate_limiter_tolerance_env_steps", learner.rate_limiter_tolerance_env_steps(), 1);
+  if (learner.loss() == config::LearnerConfig::HUBER) {
+    check.DoubleInRange("learner.huber_delta", learner.huber_delta(), 0, true, kInf, true);
+  }
+  if (learner.target() == config::LearnerConfig::TOP_FRACTION_MEAN) {
+    check.DoubleInRange("learner.top_fraction", learner.top_fraction(), 0, true, 1, false);
+  }
+  check.DoubleInRange("learner.max_gradient_norm", learner.max_gradient_norm(), 0, false, kInf, true);
+  check.DoubleInRange("learner.reward_clip", learner.reward_clip(), 0, false, kInf, true);
 }
 
 void CheckExploration(Checker& check, const config::ExplorationConfig& exploration) {
@@ -195,6 +208,9 @@ void CheckExploration(Checker& check, const config::ExplorationConfig& explorati
   }
   check.IntAtLeast("exploration.epsilon_decay_episodes", exploration.epsilon_decay_episodes(), 0);
   check.DoubleInRange("exploration.gaussian_sigma", exploration.gaussian_sigma(), 0, false, kInf, true);
+  if (exploration.epsilon_schedule() == config::ExplorationConfig::INVERSE_POWER) {
+    check.DoubleInRange("exploration.inverse_power", exploration.inverse_power(), 0, true, kInf, true);
+  }
 }
 
 void CheckSchedule(Checker& check, const config::RunConfig& config) {

@@ -1,6 +1,9 @@
 #include "common/action_maximizer.h"
 
+#include <algorithm>
 #include <cmath>
+#include <utility>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -110,6 +113,38 @@ TEST(ActionMaximizerTest, RandomSearchDrawsItsCandidatesFromTheRng) {
   EXPECT_EQ(ca.rows(), 2);
   EXPECT_EQ(ca.cols(), 50);
   EXPECT_LE(ca.cwiseAbs().maxCoeff(), 1.0f);
+}
+
+TEST(ActionMaximizerTest, TopMeanIsTheMeanOfTheBestSampledValuesByHand) {
+  Basis<double> basis(kQuadratic);
+  ActionMaximizer<double> search(basis, {MaximizerMethod::kRandomSearch, 100});
+  Matrix<double> coefficients(6, 3);
+  Rng fill(4);
+  for (Eigen::Index i = 0; i < coefficients.size(); ++i) coefficients.data()[i] = fill.Uniform(-1, 1);
+  Rng rng(12), replay(12);
+  Vector<double> top_mean, best;
+  Matrix<double> best_action;
+  search.TopMean(coefficients, /*top_count=*/7, rng, &top_mean, &best_action);
+  // The same candidates, valued and sorted by hand.
+  const Matrix<double> candidates = search.SampleCandidates(replay);
+  for (int b = 0; b < 3; ++b) {
+    std::vector<std::pair<double, int>> values;
+    for (int m = 0; m < 100; ++m) {
+      values.push_back({Quadratic(coefficients.col(b), candidates(0, m), candidates(1, m)), m});
+    }
+    std::sort(values.rbegin(), values.rend());
+    double sum = 0;
+    for (int k = 0; k < 7; ++k) sum += values[k].first;
+    EXPECT_NEAR(top_mean[b], sum / 7, 1e-12) << "state " << b;
+    EXPECT_EQ(best_action.col(b), candidates.col(values[0].second)) << "state " << b;
+  }
+  // top_count = 1 is the random search's maximum, from the same draw.
+  Rng again(12);
+  Vector<double> top_one;
+  search.TopMean(coefficients, 1, again, &top_one, nullptr);
+  Rng max_rng(12);
+  search.Maximize(coefficients, max_rng, &best, nullptr);
+  EXPECT_EQ(top_one, best);
 }
 
 TEST(ActionMaximizerTest, ExactMethodRejectsOtherBases) {

@@ -183,6 +183,26 @@ TEST(ConfigLoaderTest, ValidationErrorNamesTheFileLineAndColumnWhenTheValueCameF
               HasSubstr("learner.tau must be in (0, 1], got 2 (" + path.string() + ":1:11)"));
 }
 
+TEST(ConfigLoaderTest, ABadStabiliserValueNamesItsFileAndLine) {
+  TempDir dir;
+  const auto huber = dir.Write("huber.textproto", "learner {\n  loss: HUBER\n  huber_delta: -0.5\n}\n");
+  auto config = LoadRunConfig(huber);
+  ASSERT_FALSE(config.ok());
+  EXPECT_THAT(config.status().message(),
+              HasSubstr("learner.huber_delta must be in (0, inf), got -0.5 (" + huber.string() + ":3:3)"));
+  const auto top = dir.Write("top.textproto", "learner { target: TOP_FRACTION_MEAN top_fraction: 1.01 }\n");
+  config = LoadRunConfig(top);
+  ASSERT_FALSE(config.ok());
+  EXPECT_THAT(config.status().message(), HasSubstr("learner.top_fraction must be in (0, 1], got 1.01 (" +
+                                                   top.string() + ":1:37)"));
+  const auto power =
+      dir.Write("power.textproto", "exploration {\n  epsilon_schedule: INVERSE_POWER\n  inverse_power: 0\n}\n");
+  config = LoadRunConfig(power);
+  ASSERT_FALSE(config.ok());
+  EXPECT_THAT(config.status().message(),
+              HasSubstr("exploration.inverse_power must be in (0, inf), got 0 (" + power.string() + ":3:3)"));
+}
+
 TEST(ConfigLoaderTest, ValidationErrorOfARepeatedMessageNamesTheLineOfItsElement) {
   TempDir dir;
   const auto path = dir.Write("x.textproto",

@@ -107,6 +107,34 @@ TEST(ConfigValidatorTest, ExplorationRanges) {
             "exploration.gaussian_sigma must be in [0, inf), got -0.1");
 }
 
+TEST(ConfigValidatorTest, RangesOfTheStabilisers) {
+  EXPECT_EQ(OnlyIssue({"learner.loss=HUBER", "learner.huber_delta=0"}),
+            "learner.huber_delta must be in (0, inf), got 0");
+  EXPECT_EQ(OnlyIssue({"learner.loss=HUBER", "learner.huber_delta=-1"}),
+            "learner.huber_delta must be in (0, inf), got -1");
+  EXPECT_EQ(OnlyIssue({"learner.target=TOP_FRACTION_MEAN", "learner.top_fraction=0"}),
+            "learner.top_fraction must be in (0, 1], got 0");
+  EXPECT_EQ(OnlyIssue({"learner.target=TOP_FRACTION_MEAN", "learner.top_fraction=1.5"}),
+            "learner.top_fraction must be in (0, 1], got 1.5");
+  EXPECT_THAT(Issues({"learner.target=TOP_FRACTION_MEAN", "learner.top_fraction=1"}), IsEmpty());
+  EXPECT_EQ(OnlyIssue({"exploration.epsilon_schedule=INVERSE_POWER", "exploration.inverse_power=0"}),
+            "exploration.inverse_power must be in (0, inf), got 0");
+  EXPECT_EQ(OnlyIssue({"learner.max_gradient_norm=-1"}), "learner.max_gradient_norm must be in [0, inf), got -1");
+  EXPECT_EQ(OnlyIssue({"learner.reward_clip=nan"}), "learner.reward_clip must be in [0, inf), got nan");
+  // A qualifying field is checked only with the choice it qualifies.
+  EXPECT_THAT(Issues({"learner.huber_delta=0", "learner.top_fraction=2", "exploration.inverse_power=-1"}),
+              IsEmpty());
+}
+
+TEST(ConfigValidatorTest, TopFractionMeanNeedsTheRandomSearch) {
+  config::RunConfig config = Resolved({"learner.target=TOP_FRACTION_MEAN"});
+  config.mutable_action_maximizer()->mutable_exact_quadratic();
+  std::vector<std::string> lines;
+  for (const ConfigIssue& issue : FindConfigIssues(config)) lines.push_back(issue.field + " " + issue.message);
+  ASSERT_EQ(lines.size(), 1u) << ::testing::PrintToString(lines);
+  EXPECT_THAT(lines[0], HasSubstr("learner.target TOP_FRACTION_MEAN averages the random search's samples"));
+}
+
 TEST(ConfigValidatorTest, GraphNeedsExactlyOneOfPresetAndEdges) {
   EXPECT_THAT(OnlyIssue({"initial_graph={preset: IDENTITY edge {i: 0 j: 1}}"}),
               HasSubstr("initial_graph has both a preset and edges"));

@@ -1,0 +1,270 @@
+// The stabilisers of the TD update (none is in the paper): the Huber loss, the double-Q and top-fraction-mean
+// bootstrap targets, the global gradient-norm clip and the reward clip, each against a hand computation.
+#include <algorithm>
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "common/td_loss.h"
+#include "common/td_update.h"
+#include "tests/common/td_update_test_util.h"
+
+namespace rqf {
+namespace {
+
+using testing_util::ExactTargetMax;
+using testing_util::ExpectLossGradientMatchesFiniteDifferences;
+using testing_util::RandomBatch;
+using testing_util::SmallTeam;
+
+UpdateOptions Exact() {
+  UpdateOptions options;
+  options.maximizer.method = MaximizerMethod::kExactQuadratic;
+  return options;
+}
+
+TEST(TdLossTest, HuberIsHalfTheSquareInsideDeltaAndLinearOutside) {
+  const TdLossSpec huber{TdLoss::kHuber, /*huber_delta=*/1.0};
+  Vector<double> td(4);
+  td << -3.0, -0.5, 0.2, 2.0;
+  Vector<double> d_loss;
+  const double loss = TdLossAndGradient(huber, td, &d_loss);
+  // h(-3) = 1 * (3 - 0.5) = 2.5; h(-0.5) = 0.125; h(0.2) = 0.02; h(2) = 1.5.
+  EXPECT_NEAR(loss, (2.5 + 0.125 + 0.02 + 1.5) / 4, 1e-15);
+  // dh/de = clamp(e, -1, 1), over B = 4.
+  EXPECT_NEAR(d_loss[0], -0.25, 1e-15);
+  EXPECT_NEAR(d_loss[1], -0.125, 1e-15);
+  EXPECT_NEAR(d_loss[2], 0.05, 1e-15);
+  EXPECT_NEAR(d_loss[3], 0.25, 1e-15);
+}
+
+TEST(TdLossTest, HubersGradientMatchesFiniteDifferencesOnBothSidesOfDelta) {
+  const TdLossSpec huber{TdLoss::kHuber, /*huber_delta=*/0.7};
+  Vector<double> td(6);
+  td << -2.1, -0.69, -0.1, 0.3, 0.71, 4.0;  // outside, inside, inside, inside, outside, outside
+  Vector<double> d_loss;
+  TdLossAndGradient(huber, td, &d_loss);
+  const double h = 1e-7;
+  for (Eigen::Index b = 0; b < td.size(); ++b) {
+    Vector<double> up = td, down = td;
+    up[b] += h;
+    down[b] -= h;
+    const double numeric =
+        (TdLossAndGradient<double>(huber, up, nullptr) - TdLossAndGradient<double>(huber, down, nullptr)) / (2 * h);
+    EXPECT_NEAR(d_loss[b], numeric, 1e-8) << "td " << td[b];
+  }
+}
+
+TEST(TdLossTest, SquaredIsTheMeanSquare) {
+  Vector<double> td(3);
+  td << 1.0, -2.0, 3.0;
+  Vector<double> d_loss;
+  EXPECT_NEAR(TdLossAndGradient(TdLossSpec{}, td, &d_loss), 14.0 / 3, 1e-15);
+  EXPECT_NEAR(d_loss[1], -4.0 / 3, 1e-15);
+}
+
+// The team and batch of ExpectLossGradientMatchesFiniteDifferences.
+constexpr int kFdAgents = 3;
+const std::vector<double> kFdWeights = {1.7, 0.4, 2.5};
+
+// Huber with delta at the mean |TD error| of the finite-difference case (squared loss): unless all errors are
+// equal in size, some lie inside delta and some beyond, so both branches are differentiated.
+UpdateOptions HuberInsideTheTdRange(UpdateRule rule) {
+  auto team = SmallTeam<double>(kFdAgents, 1);
+  const JointBatch<double> batch = RandomBatch<double>(kFdAgents, 4, 9, 2);
+  TdUpdater<double> updater(UpdateOptions{}, nullptr);
+  Rng rng(42);
+  UpdateOptions options;
+  options.loss = {TdLoss::kHuber,
+                  updater.ComputeLossAndGradients(rule, team, batch, kFdWeights, rng).mean_abs_td};
+  return options;
+}
+
+// h(e) <= e^2 / 2 with equality iff |e| <= delta, and h(e) >= delta (|e| - delta / 2) with equality iff
+// |e| >= delta: strict inequalities both ways mean the case has errors on both sides of the threshold.
+TEST(TdStabilisersTest, TheFiniteDifferenceCaseHasTdErrorsOnBothSidesOfTheHuberThreshold) {
+  auto team = SmallTeam<double>(kFdAgents, 1);
+  const JointBatch<double> batch = RandomBatch<double>(kFdAgents, 4, 9, 2);
+  for (UpdateRule rule : {UpdateRule::kRelational, UpdateRule::kIndependent}) {
+    const UpdateOptions huber = HuberInsideTheTdRange(rule);
+    const double delta = huber.loss.huber_delta;
+    const double terms = rule == UpdateRule::kRelational ? 1 : kFdAgents;  // IQF sums the agents' losses
+    TdUpdater<double> squared_updater(UpdateOptions{}, nullptr), huber_updater(huber, nullptr);
+    Rng rng1(42), rng2(42);
+    const UpdateDiagnostics squared = squared_updater.ComputeLossAndGradients(rule, team, batch, kFdWeights, rng1);
+    const UpdateDiagnostics smooth = huber_updater.ComputeLossAndGradients(rule, team, batch, kFdWeights, rng2);
+    EXPECT_LT(smooth.loss, squared.loss / 2 - 1e-6);
+    EXPECT_GT(smooth.loss, terms * delta * (smooth.mean_abs_td - delta / 2) + 1e-6);
+  }
+}
+
+TEST(TdStabilisersTest, RelationalHuberGradientMatchesFiniteDifferences) {
+  ExpectLossGradientMatchesFiniteDifferences(UpdateRule::kRelational, HuberInsideTheTdRange(UpdateRule::kRelational));
+}
+
+TEST(TdStabilisersTest, IndependentHuberGradientMatchesFiniteDifferences) {
+  ExpectLossGradientMatchesFiniteDifferences(UpdateRule::kIndependent,
+                                             HuberInsideTheTdRange(UpdateRule::kIndependent));
+}
+
+TEST(TdStabilisersTest, HuberWithAHugeDeltaIsHalfTheSquaredLoss) {
+  auto team = SmallTeam<double>(2, 3);
+  const JointBatch<double> batch = RandomBatch<double>(2, 4, 16, 4);
+  UpdateOptions huber = Exact();
+  huber.loss = {TdLoss::kHuber, 1e6};
+  TdUpdater<double> squared_updater(Exact(), nullptr), huber_updater(huber, nullptr);
+  Rng rng1(0), rng2(0);
+  const std::vector<double> weights = {1.0, 0.3};
+  const double squared =
+      squared_updater.ComputeLossAndGradients(UpdateRule::kRelational, team, batch, weights, rng1).loss;
+  const double smooth = huber_updater.ComputeLossAndGradients(UpdateRule::kRelational, team, batch, weights, rng2).loss;
+  EXPECT_NEAR(smooth, squared / 2, 1e-12);
+  for (int j = 0; j < 2; ++j) {
+    EXPECT_LT((huber_updater.gradient(j) - squared_updater.gradient(j) / 2).cwiseAbs().maxCoeff(), 1e-12);
+  }
+}
+
+TEST(TdStabilisersTest, DoubleTargetTakesThePredictionsArgmaxAndTheTargetsValue) {
+  const int agents = 2;
+  auto team = SmallTeam<double>(agents, 21);  // target = prediction + noise: the two networks disagree
+  const JointBatch<double> batch = RandomBatch<double>(agents, 4, 32, 22);
+  UpdateOptions options = Exact();
+  options.target = BootstrapTarget::kDouble;
+  TdUpdater<double> updater(options, nullptr);
+  Rng rng(5);
+  const UpdateDiagnostics d = updater.ComputeLossAndGradients(UpdateRule::kIndependent, team, batch, {}, rng);
+  for (int j = 0; j < agents; ++j) {
+    // a'* by the prediction network (exactly), valued by the target network.
+    MlpWorkspace<double> prediction_ws, target_ws;
+    team[j].prediction.Coefficients(batch.next_observations[j], &prediction_ws);
+    team[j].target.Coefficients(batch.next_observations[j], &target_ws);
+    ActionMaximizer<double> exact(team[j].prediction.basis(), {MaximizerMethod::kExactQuadratic});
+    Rng unused(0);
+    Vector<double> prediction_max;
+    Matrix<double> prediction_argmax;
+    exact.Maximize(prediction_ws.output(), unused, &prediction_max, &prediction_argmax);
+    const Matrix<double> phi = team[j].target.basis().Evaluate(prediction_argmax);
+    double value_sum = 0;
+    for (int b = 0; b < batch.batch_size(); ++b) value_sum += phi.col(b).dot(target_ws.output().col(b));
+    EXPECT_NEAR(d.agent_mean_target_max[j], value_sum / batch.batch_size(), 1e-12) << "agent " << j;
+
+    // The case is one where the networks disagree: the target's own maximum is higher somewhere, and never
+    // lower (the double value is the target's value at some action of the box).
+    Vector<double> target_max;
+    Matrix<double> target_argmax;
+    ExactTargetMax(team[j], batch.next_observations[j], &target_max, &target_argmax);
+    EXPECT_GT((prediction_argmax - target_argmax).cwiseAbs().maxCoeff(), 0.1) << "agent " << j;
+    EXPECT_LT(d.agent_mean_target_max[j], target_max.mean() - 1e-6) << "agent " << j;
+  }
+}
+
+TEST(TdStabilisersTest, TopFractionMeanOfOneSampleIsTheMaxTarget) {
+  auto team = SmallTeam<double>(2, 31);
+  const JointBatch<double> batch = RandomBatch<double>(2, 4, 16, 32);
+  UpdateOptions max_options;
+  max_options.maximizer.num_samples = 200;
+  UpdateOptions top_options = max_options;
+  top_options.target = BootstrapTarget::kTopFractionMean;
+  top_options.top_fraction = 1.0 / 200;  // one sample: the best
+  ASSERT_EQ(top_options.TopCount(), 1);
+  TdUpdater<double> max_updater(max_options, nullptr), top_updater(top_options, nullptr);
+  Rng rng1(8), rng2(8);
+  const auto a = max_updater.ComputeLossAndGradients(UpdateRule::kIndependent, team, batch, {}, rng1);
+  const auto b = top_updater.ComputeLossAndGradients(UpdateRule::kIndependent, team, batch, {}, rng2);
+  EXPECT_EQ(a.loss, b.loss);
+  EXPECT_EQ(a.agent_mean_target_max, b.agent_mean_target_max);
+}
+
+TEST(TdStabilisersTest, TopFractionMeanLiesBetweenTheMeanOfAllSamplesAndTheMax) {
+  auto team = SmallTeam<double>(1, 33);
+  const JointBatch<double> batch = RandomBatch<double>(1, 4, 16, 34);
+  UpdateOptions options;
+  options.maximizer.num_samples = 1000;
+  auto target_mean = [&](BootstrapTarget target, double fraction) {
+    UpdateOptions o = options;
+    o.target = target;
+    o.top_fraction = fraction;
+    TdUpdater<double> updater(o, nullptr);
+    Rng rng(9);
+    return updater.ComputeLossAndGradients(UpdateRule::kIndependent, team, batch, {}, rng).agent_mean_target_max[0];
+  };
+  const double max = target_mean(BootstrapTarget::kMax, 0);
+  const double top1 = target_mean(BootstrapTarget::kTopFractionMean, 0.01);  // the Q-functionals code's 10 of 1000
+  const double all = target_mean(BootstrapTarget::kTopFractionMean, 1.0);
+  EXPECT_LT(top1, max);
+  EXPECT_LT(all, top1);
+}
+
+TEST(TdStabilisersTest, TheGradientClipBoundsTheGlobalNormAndKeepsTheDirection) {
+  auto team = SmallTeam<double>(3, 41);
+  const JointBatch<double> batch = RandomBatch<double>(3, 4, 16, 42);
+  const std::vector<double> weights = {1.0, 2.0, 0.5};
+  TdUpdater<double> free_updater(Exact(), nullptr);
+  Rng rng(1);
+  const UpdateDiagnostics free = free_updater.ComputeLossAndGradients(UpdateRule::kRelational, team, batch, weights, rng);
+  ASSERT_GT(free.gradient_norm, 0.0);
+  EXPECT_FALSE(free.gradient_clipped);
+
+  UpdateOptions clipped_options = Exact();
+  clipped_options.max_gradient_norm = free.gradient_norm / 4;
+  TdUpdater<double> clipped_updater(clipped_options, nullptr);
+  const UpdateDiagnostics clipped =
+      clipped_updater.ComputeLossAndGradients(UpdateRule::kRelational, team, batch, weights, rng);
+  EXPECT_TRUE(clipped.gradient_clipped);
+  EXPECT_DOUBLE_EQ(clipped.gradient_norm, free.gradient_norm);  // the diagnostics report the norm before the clip
+  double norm2 = 0;
+  for (int j = 0; j < 3; ++j) {
+    norm2 += clipped_updater.gradient(j).squaredNorm();
+    EXPECT_LT((clipped_updater.gradient(j) - free_updater.gradient(j) / 4).cwiseAbs().maxCoeff(), 1e-15);
+  }
+  EXPECT_NEAR(std::sqrt(norm2), clipped_options.max_gradient_norm, 1e-12);
+
+  // A bound above the norm changes nothing.
+  UpdateOptions loose = Exact();
+  loose.max_gradient_norm = free.gradient_norm * 2;
+  TdUpdater<double> loose_updater(loose, nullptr);
+  EXPECT_FALSE(loose_updater.ComputeLossAndGradients(UpdateRule::kRelational, team, batch, weights, rng).gradient_clipped);
+  EXPECT_EQ(loose_updater.gradient(1), free_updater.gradient(1));
+}
+
+TEST(TdStabilisersTest, TheRewardClipBoundsTheRewardInTheTarget) {
+  auto team = SmallTeam<double>(1, 51);
+  JointBatch<double> batch = RandomBatch<double>(1, 4, 8, 52);
+  batch.terminals.setOnes();  // y = r: the loss is mean (clip(r) - Q)^2
+  UpdateOptions options = Exact();
+  options.reward_clip = 0.5;
+  TdUpdater<double> updater(options, nullptr);
+  Rng rng(2);
+  const double loss = updater.ComputeLossAndGradients(UpdateRule::kIndependent, team, batch, {}, rng).loss;
+  MlpWorkspace<double> ws;
+  Matrix<double> phi;
+  Vector<double> q;
+  team[0].prediction.Values(batch.observations[0], batch.actions[0], &ws, &phi, &q);
+  double hand = 0;
+  int clipped = 0;
+  for (int b = 0; b < 8; ++b) {
+    const double r = std::clamp(batch.rewards[b], -0.5, 0.5);
+    clipped += r != batch.rewards[b];
+    hand += (r - q[b]) * (r - q[b]) / 8;
+  }
+  EXPECT_GT(clipped, 0);  // the case clips something
+  EXPECT_NEAR(loss, hand, 1e-12);
+}
+
+TEST(TdStabilisersTest, OptionsAreValidatedAgainstTheBasisAndTheMaximizer) {
+  BasisSpec basis;
+  UpdateOptions options;
+  EXPECT_EQ(options.Validate(basis), "");
+  options.loss = {TdLoss::kHuber, 0.0};
+  EXPECT_EQ(options.Validate(basis), "loss.huber_delta must be > 0, got 0.000000");
+  options = Exact();
+  options.target = BootstrapTarget::kTopFractionMean;
+  EXPECT_EQ(options.Validate(basis), "target top_fraction_mean needs the random-search maximizer");
+  options = UpdateOptions{};
+  options.target = BootstrapTarget::kTopFractionMean;
+  options.top_fraction = 1.5;
+  EXPECT_EQ(options.Validate(basis), "top_fraction must be in (0, 1], got 1.500000");
+}
+
+}  // namespace
+}  // namespace rqf
