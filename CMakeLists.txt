@@ -54,7 +54,12 @@ if(RQF_TESTS)
 endif()
 
 # Each part of the architecture is its own folder; a folder joins the build once it has a CMakeLists.txt.
-foreach(dir idl common actor learner tools tests)
+# tests/ only with RQF_TESTS (its rqf_add_test comes from cmake/RqfTesting.cmake, included above).
+set(RQF_PARTS idl common actor learner tools)
+if(RQF_TESTS)
+  list(APPEND RQF_PARTS tests)
+endif()
+foreach(dir ${RQF_PARTS})
   if(EXISTS ${PROJECT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()
