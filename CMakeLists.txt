@@ -42,7 +42,7 @@ if(RQF_OPENBLAS)
   add_compile_definitions(EIGEN_USE_BLAS RQF_HAVE_OPENBLAS)
 endif()
 
-# Headers are included from the source root ("common/mlp.h") and generated code from the build root
+# Headers are included from the source root ("common/learning/mlp.h") and generated code from the build root
 # ("idl/config.pb.h").
 include_directories(${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
 

@@ -14,9 +14,9 @@
 #include <span>
 #include <vector>
 
-#include "common/action_maximizer.h"
+#include "common/learning/action_maximizer.h"
 #include "common/eigen_types.h"
-#include "common/q_functional.h"
+#include "common/learning/q_functional.h"
 #include "common/rng.h"
 
 namespace rqf {

@@ -11,7 +11,7 @@
 #include "actor/ant_env.h"
 #include "actor/ant_model.h"
 #include "actor/vector_env.h"
-#include "common/basis.h"
+#include "common/learning/basis.h"
 
 namespace rqf {
 namespace {

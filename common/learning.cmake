@@ -1,16 +1,17 @@
 # rqf_core: the learning core — basis functions, MLP + Adam, Q-functionals, action maximisation, the
-# relational graph and the TD updates. Pure C++ on Eigen: no DDS, no MuJoCo.
+# relational graph, the TD losses and updates (all in learning/), with the thread pool and the BLAS thread
+# setting they run on. Pure C++ on Eigen: no DDS, no MuJoCo.
 add_library(rqf_core
-  basis.cc
+  learning/basis.cc
+  learning/mlp.cc
+  learning/adam.cc
+  learning/q_functional.cc
+  learning/action_maximizer.cc
+  learning/relational_graph.cc
+  learning/td_loss.cc
+  learning/td_update.cc
   blas_threads.cc
-  mlp.cc
-  adam.cc
-  q_functional.cc
-  action_maximizer.cc
-  relational_graph.cc
   thread_pool.cc
-  td_loss.cc
-  td_update.cc
 )
 target_link_libraries(rqf_core PUBLIC Eigen3::Eigen spdlog::spdlog Threads::Threads)
 if(RQF_OPENBLAS)

@@ -14,7 +14,7 @@
 #include <optional>
 #include <vector>
 
-#include "common/relational_graph.h"
+#include "common/learning/relational_graph.h"
 #include "common/status.h"
 #include "idl/config.pb.h"
 

@@ -12,10 +12,10 @@
 #include <string>
 #include <vector>
 
-#include "common/relational_graph.h"
+#include "common/learning/relational_graph.h"
 #include "common/rng.h"
 #include "common/status.h"
-#include "common/td_update.h"
+#include "common/learning/td_update.h"
 #include "idl/checkpoint.pb.h"
 #include "learner/learner_state.pb.h"
 

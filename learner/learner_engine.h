@@ -38,10 +38,10 @@
 #include <string>
 #include <vector>
 
-#include "common/relational_graph.h"
+#include "common/learning/relational_graph.h"
 #include "common/rng.h"
 #include "common/status.h"
-#include "common/td_update.h"
+#include "common/learning/td_update.h"
 #include "common/thread_pool.h"
 #include "idl/config.pb.h"
 #include "idl/control.h"

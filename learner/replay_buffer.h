@@ -16,7 +16,7 @@
 
 #include "common/eigen_types.h"
 #include "common/rng.h"
-#include "common/td_update.h"
+#include "common/learning/td_update.h"
 
 namespace rqf {
 

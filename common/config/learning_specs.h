@@ -1,9 +1,9 @@
-// The learning core's specs (common/q_functional.h, common/action_maximizer.h) read from a run config, so
+// The learning core's specs (common/learning/q_functional.h, common/learning/action_maximizer.h) read from a run config, so
 // that the learner and the actors build their networks and maximisers the same way.
 #pragma once
 
-#include "common/action_maximizer.h"
-#include "common/q_functional.h"
+#include "common/learning/action_maximizer.h"
+#include "common/learning/q_functional.h"
 #include "idl/config.pb.h"
 
 namespace rqf {

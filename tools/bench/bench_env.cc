@@ -33,8 +33,8 @@
 #include "actor/ant_env.h"
 #include "actor/ant_model.h"
 #include "actor/vector_env.h"
-#include "common/action_maximizer.h"
-#include "common/q_functional.h"
+#include "common/learning/action_maximizer.h"
+#include "common/learning/q_functional.h"
 #include "common/rng.h"
 
 namespace rqf {

@@ -22,7 +22,7 @@
 #include <cstdlib>
 
 #include "common/blas_threads.h"
-#include "common/td_update.h"
+#include "common/learning/td_update.h"
 #include "tools/bench/blas_kernel.h"
 #include "tools/bench/flop_peak.h"
 

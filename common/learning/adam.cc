@@ -1,4 +1,4 @@
-#include "common/adam.h"
+#include "common/learning/adam.h"
 
 #include <cmath>
 

@@ -1,4 +1,4 @@
-#include "common/q_functional.h"
+#include "common/learning/q_functional.h"
 
 namespace rqf {
 

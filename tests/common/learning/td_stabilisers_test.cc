@@ -5,9 +5,9 @@
 
 #include <gtest/gtest.h>
 
-#include "common/td_loss.h"
-#include "common/td_update.h"
-#include "tests/common/td_update_test_util.h"
+#include "common/learning/td_loss.h"
+#include "common/learning/td_update.h"
+#include "tests/common/learning/td_update_test_util.h"
 
 namespace rqf {
 namespace {

@@ -1,4 +1,4 @@
-#include "common/relational_graph.h"
+#include "common/learning/relational_graph.h"
 
 #include <cmath>
 #include <cstdlib>

@@ -1,4 +1,4 @@
-#include "common/action_maximizer.h"
+#include "common/learning/action_maximizer.h"
 
 #include <algorithm>
 #include <cmath>

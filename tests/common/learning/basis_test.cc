@@ -1,4 +1,4 @@
-#include "common/basis.h"
+#include "common/learning/basis.h"
 
 #include <cmath>
 

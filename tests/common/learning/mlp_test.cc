@@ -1,4 +1,4 @@
-#include "common/mlp.h"
+#include "common/learning/mlp.h"
 
 #include <cmath>
 

@@ -8,7 +8,7 @@
 
 #include <gtest/gtest.h>
 
-#include "common/td_update.h"
+#include "common/learning/td_update.h"
 
 namespace rqf {
 namespace {

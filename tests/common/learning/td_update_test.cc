@@ -1,10 +1,10 @@
-#include "common/td_update.h"
+#include "common/learning/td_update.h"
 
 #include <cmath>
 
 #include <gtest/gtest.h>
 
-#include "tests/common/td_update_test_util.h"
+#include "tests/common/learning/td_update_test_util.h"
 
 namespace rqf {
 namespace {

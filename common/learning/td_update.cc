@@ -1,4 +1,4 @@
-#include "common/td_update.h"
+#include "common/learning/td_update.h"
 
 #include <algorithm>
 #include <cmath>

@@ -14,7 +14,7 @@
 
 #include <string>
 
-#include "common/basis.h"
+#include "common/learning/basis.h"
 #include "common/eigen_types.h"
 #include "common/rng.h"
 

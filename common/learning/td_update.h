@@ -17,7 +17,7 @@
 // A time-limit end is NOT terminal: the target still bootstraps; only a flip sets terminal = 1.
 //
 // Stabilisers (UpdateOptions; none is in the paper, every default is the paper's rule), for every rule alike:
-//   loss       (y - Q)^2 or Huber (common/td_loss.h) on the team's TD error (RQF, sum) or each agent's (IQF);
+//   loss       (y - Q)^2 or Huber (common/learning/td_loss.h) on the team's TD error (RQF, sum) or each agent's (IQF);
 //   target     the bootstrap value V_j(s'_j) that replaces max_a' Q_j^target(s'_j, a') above:
 //              kMax, kDouble (a'* = argmax of the prediction network at s'_j, valued by the target network),
 //              kTopFractionMean (the mean of the best top_fraction of the random search's sampled values);
@@ -30,13 +30,13 @@
 #include <span>
 #include <vector>
 
-#include "common/action_maximizer.h"
-#include "common/adam.h"
+#include "common/learning/action_maximizer.h"
+#include "common/learning/adam.h"
 #include "common/eigen_types.h"
-#include "common/q_functional.h"
-#include "common/relational_graph.h"
+#include "common/learning/q_functional.h"
+#include "common/learning/relational_graph.h"
 #include "common/rng.h"
-#include "common/td_loss.h"
+#include "common/learning/td_loss.h"
 #include "common/thread_pool.h"
 
 namespace rqf {

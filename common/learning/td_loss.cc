@@ -1,4 +1,4 @@
-#include "common/td_loss.h"
+#include "common/learning/td_loss.h"
 
 namespace rqf {
 

@@ -5,9 +5,9 @@
 // product instead of one network pass each.
 #pragma once
 
-#include "common/basis.h"
+#include "common/learning/basis.h"
 #include "common/eigen_types.h"
-#include "common/mlp.h"
+#include "common/learning/mlp.h"
 
 namespace rqf {
 
