@@ -23,6 +23,7 @@ constexpr char kUpdateRngName[] = "update";
 constexpr uint64_t kTeamStream = 1;
 constexpr uint64_t kSampleStream = 2;
 constexpr uint64_t kUpdateStream = 3;
+constexpr uint64_t kTwinTeamStream = 4;  // learner.target TWIN_MIN: the second networks
 
 QFunctionalSpec SpecFromConfig(const config::RunConfig& config, const ReplayShape& shape) {
   return QFunctionalSpecFromConfig(config, shape.observation_dim, shape.action_dim);
@@ -51,6 +52,9 @@ UpdateOptions UpdateFromConfig(const config::RunConfig& config) {
       break;
     case config::LearnerConfig::TOP_FRACTION_MEAN:
       update.target = BootstrapTarget::kTopFractionMean;
+      break;
+    case config::LearnerConfig::TWIN_MIN:
+      update.target = BootstrapTarget::kTwinMin;
       break;
     default:
       update.target = BootstrapTarget::kMax;
@@ -146,12 +150,20 @@ LearnerEngine::LearnerEngine(const config::RunConfig& config, LearnerEngineOptio
       config_hash_(ConfigHash(config)),
       algorithm_(config.learner().algorithm()),
       pool_(options_.update_threads > 1 ? std::make_unique<ThreadPool>(options_.update_threads) : nullptr),
-      validator_(SampleExpectations{options_.run_id, config_hash_, options_.shape}),
+      validator_(SampleExpectations{.run_id = options_.run_id,
+                                    .config_hash = config_hash_,
+                                    .shape = options_.shape,
+                                    .transport = options_.transport}),
       replay_(config.learner().replay_capacity(), options_.shape),
       limiter_(LimiterFromConfig(config.learner())),
       epsilon_(config.exploration()),
       team_(MakeTeam<float>(options_.shape.num_agents, SpecFromConfig(config, options_.shape),
                             AdamFromConfig(config.learner()), Rng(config.run().seed()).Derive(kTeamStream))),
+      twin_team_(config.learner().target() == config::LearnerConfig::TWIN_MIN
+                     ? MakeTeam<float>(options_.shape.num_agents, SpecFromConfig(config, options_.shape),
+                                       AdamFromConfig(config.learner()),
+                                       Rng(config.run().seed()).Derive(kTwinTeamStream))
+                     : std::vector<AgentNetworks<float>>{}),
       updater_(UpdateFromConfig(config), pool_.get()),
       sample_rng_(Rng(config.run().seed()).Derive(kSampleStream)),
       update_rng_(Rng(config.run().seed()).Derive(kUpdateStream)),
@@ -321,9 +333,10 @@ void LearnerEngine::RunOneUpdateLocked() {
     graph = update_graph_;
   }
   replay_.Sample(config_.learner().batch_size(), sample_rng_, &batch_);
+  std::vector<AgentNetworks<float>>* twin = twin_team_.empty() ? nullptr : &twin_team_;
   UpdateDiagnostics diagnostics = algorithm_ == config::LearnerConfig::IQF
-                                      ? updater_.IndependentUpdate(team_, batch_, update_rng_)
-                                      : updater_.RelationalUpdate(team_, batch_, graph, update_rng_);
+                                      ? updater_.IndependentUpdate(team_, batch_, update_rng_, twin)
+                                      : updater_.RelationalUpdate(team_, batch_, graph, update_rng_, twin);
   limiter_.OnUpdated();
   if (!std::isfinite(diagnostics.loss)) {
     spdlog::error("learner: update {} gave a non-finite loss", limiter_.updates());
@@ -630,6 +643,7 @@ Status LearnerEngine::SaveCheckpoint(const std::filesystem::path& checkpoint_fil
     if (metrics_) RQF_RETURN_IF_ERROR(metrics_->Flush());
   }
   for (int j = 0; j < int(team_.size()); ++j) EncodeAgent(j, team_[j], ckpt.add_agents());
+  for (int j = 0; j < int(twin_team_.size()); ++j) EncodeAgent(j, twin_team_[j], ckpt.add_twin_agents());
   checkpoint::RngState* rng = ckpt.add_rng();
   rng->set_name(kSampleRngName);
   rng->set_state(EncodeRngState(sample_rng_.state()));
@@ -677,9 +691,10 @@ Status LearnerEngine::Restore(const std::filesystem::path& checkpoint_file) {
   if (sidecar.updates() != ckpt.counters().updates()) {
     return DataLossError(where + ": the sidecar belongs to another checkpoint");
   }
-  if (ckpt.agents_size() != int(team_.size())) {
-    return FailedPreconditionError(where + ": " + std::to_string(ckpt.agents_size()) + " agents, expected " +
-                                   std::to_string(team_.size()));
+  if (ckpt.agents_size() != int(team_.size()) || ckpt.twin_agents_size() != int(twin_team_.size())) {
+    return FailedPreconditionError(where + ": " + std::to_string(ckpt.agents_size()) + " agents and " +
+                                   std::to_string(ckpt.twin_agents_size()) + " twin agents, expected " +
+                                   std::to_string(team_.size()) + " and " + std::to_string(twin_team_.size()));
   }
   RQF_ASSIGN_OR_RETURN(RelationalGraph graph, DecodeGraph(ckpt.graph()));
   std::map<std::string, Rng::State> rngs;
@@ -697,6 +712,10 @@ Status LearnerEngine::Restore(const std::filesystem::path& checkpoint_file) {
   // Decode into copies first so that a bad agent leaves the team as it was.
   std::vector<AgentNetworks<float>> team = team_;
   for (int j = 0; j < int(team.size()); ++j) RQF_RETURN_IF_ERROR(DecodeAgent(ckpt.agents(j), &team[j]));
+  std::vector<AgentNetworks<float>> twin_team = twin_team_;
+  for (int j = 0; j < int(twin_team.size()); ++j) {
+    RQF_RETURN_IF_ERROR(DecodeAgent(ckpt.twin_agents(j), &twin_team[j]));
+  }
   const bool with_replay = sidecar.has_replay_snapshot() && options_.snapshot_replay;
   if (with_replay) {
     RQF_RETURN_IF_ERROR(ReplaySnapshot::Read(paths.replay, &replay_).Annotate(where));
@@ -725,6 +744,7 @@ Status LearnerEngine::Restore(const std::filesystem::path& checkpoint_file) {
       schedule_.Restore(ckpt.schedule().next_event(), ckpt.schedule().phase(), malfunctions, graph)
           .Annotate(where));
   team_ = std::move(team);
+  twin_team_ = std::move(twin_team);
   sample_rng_.set_state(rngs[kSampleRngName]);
   update_rng_.set_state(rngs[kUpdateRngName]);
   if (with_replay) {

@@ -75,6 +75,8 @@ struct LearnerEngineOptions {
   bool snapshot_replay = false;
   // Checkpoints kept in checkpoints/ (older ones are deleted).
   int keep_checkpoints = 3;
+  // Where samples arrive ("DDS domain 0, topic prefix 'rqf'"), named by the warning about another run there.
+  std::string transport;
 
   // Empty if valid, else a message naming the field.
   std::string Validate() const;
@@ -207,6 +209,7 @@ class LearnerEngine {
   // The update's state. Guarded by update_mu_ (lock order: update_mu_ before mu_).
   mutable std::mutex update_mu_;
   std::vector<AgentNetworks<float>> team_;
+  std::vector<AgentNetworks<float>> twin_team_;  // learner.target TWIN_MIN: the second networks; else empty
   TdUpdater<float> updater_;
   Rng sample_rng_;  // replay sampling
   Rng update_rng_;  // the updater's (random-search candidates)

@@ -17,6 +17,8 @@ const char* BootstrapTargetName(BootstrapTarget target) {
       return "double";
     case BootstrapTarget::kTopFractionMean:
       return "top_fraction_mean";
+    case BootstrapTarget::kTwinMin:
+      return "twin_min";
   }
   return "unknown";
 }
@@ -84,10 +86,8 @@ void TdUpdater<Scalar>::ParallelForAgents(int n, const std::function<void(int)>&
 }
 
 template <typename Scalar>
-UpdateDiagnostics TdUpdater<Scalar>::ComputeLossAndGradients(UpdateRule rule,
-                                                             const std::vector<AgentNetworks<Scalar>>& team,
-                                                             const JointBatch<Scalar>& batch,
-                                                             std::span<const double> team_weights, Rng& rng) {
+void TdUpdater<Scalar>::CheckShapes(UpdateRule rule, const std::vector<AgentNetworks<Scalar>>& team,
+                                    const JointBatch<Scalar>& batch, std::span<const double> team_weights) const {
   const int n = static_cast<int>(team.size());
   const int b = batch.batch_size();
   if (batch.num_agents() != n || (rule == UpdateRule::kRelational && int(team_weights.size()) != n) || b < 1) {
@@ -95,13 +95,18 @@ UpdateDiagnostics TdUpdater<Scalar>::ComputeLossAndGradients(UpdateRule rule,
                      batch.num_agents(), b, team_weights.size());
     std::abort();
   }
-  agents_.resize(n);
-  const Rng update_rng(rng.Next());  // one draw per update; agent streams derive from it
+}
 
-  // Phase 1, per agent: the bootstrap value at s' (the target's max over actions with the paper's rule),
-  // and the prediction's Q(s, a).
+template <typename Scalar>
+void TdUpdater<Scalar>::Bootstrap(UpdateRule rule, const std::vector<AgentNetworks<Scalar>>& team,
+                                  const JointBatch<Scalar>& batch, std::span<const double> team_weights,
+                                  const Rng& update_rng, std::vector<AgentWorkspace>* workspaces) {
+  const int n = static_cast<int>(team.size());
+  workspaces->resize(n);
+  // Per agent: the bootstrap value at s' (the target's max over actions with the paper's rule), and the
+  // prediction's Q(s, a).
   ParallelForAgents(n, [&](int j) {
-    AgentWorkspace& w = agents_[j];
+    AgentWorkspace& w = (*workspaces)[j];
     const AgentNetworks<Scalar>& agent = team[j];
     w.in_loss = rule == UpdateRule::kIndependent || team_weights[j] != 0.0;
     agent.target.Coefficients(batch.next_observations[j], &w.target);
@@ -109,6 +114,7 @@ UpdateDiagnostics TdUpdater<Scalar>::ComputeLossAndGradients(UpdateRule rule,
     ActionMaximizer<Scalar> maximizer(agent.target.basis(), options_.maximizer);
     switch (options_.target) {
       case BootstrapTarget::kMax:
+      case BootstrapTarget::kTwinMin:  // each network's max; the caller takes the min of the two
         maximizer.Maximize(w.target.output(), agent_rng, &w.target_max, &w.target_argmax);
         break;
       case BootstrapTarget::kDouble: {
@@ -125,8 +131,17 @@ UpdateDiagnostics TdUpdater<Scalar>::ComputeLossAndGradients(UpdateRule rule,
     }
     agent.prediction.Values(batch.observations[j], batch.actions[j], &w.prediction, &w.phi, &w.q);
   });
+}
 
-  // Phase 2: TD errors and dLoss/dQ_j (cheap, serial, in a fixed order).
+template <typename Scalar>
+UpdateDiagnostics TdUpdater<Scalar>::LossAndGradients(UpdateRule rule, const std::vector<AgentNetworks<Scalar>>& team,
+                                                      const JointBatch<Scalar>& batch,
+                                                      std::span<const double> team_weights,
+                                                      std::vector<AgentWorkspace>* workspaces) {
+  std::vector<AgentWorkspace>& agents = *workspaces;
+  const int n = static_cast<int>(team.size());
+  const int b = batch.batch_size();
+  // TD errors and dLoss/dQ_j (cheap, serial, in a fixed order).
   UpdateDiagnostics diag;
   diag.agent_mean_q.resize(n);
   diag.agent_mean_target_max.resize(n);
@@ -141,9 +156,9 @@ UpdateDiagnostics TdUpdater<Scalar>::ComputeLossAndGradients(UpdateRule rule,
   Vector<Scalar> d_loss;  // (B) dLoss/d(y - Q)
   double q_sum = 0.0;
   for (int j = 0; j < n; ++j) {
-    diag.agent_mean_q[j] = double(agents_[j].q.mean());
-    diag.agent_mean_target_max[j] = double(agents_[j].target_max.mean());
-    const Matrix<Scalar>& greedy = agents_[j].target_argmax;
+    diag.agent_mean_q[j] = double(agents[j].q.mean());
+    diag.agent_mean_target_max[j] = double(agents[j].target_max.mean());
+    const Matrix<Scalar>& greedy = agents[j].target_argmax;
     diag.agent_greedy_square[j] = double(greedy.squaredNorm()) / double(greedy.size());
     diag.agent_greedy_saturation[j] =
         double((greedy.array().abs() >= Scalar(kSaturatedAction)).count()) / double(greedy.size());
@@ -155,29 +170,29 @@ UpdateDiagnostics TdUpdater<Scalar>::ComputeLossAndGradients(UpdateRule rule,
     Vector<Scalar> q_team = Vector<Scalar>::Zero(b);
     for (int j = 0; j < n; ++j) {
       const Scalar c = Scalar(team_weights[j]);
-      bootstrap += c * agents_[j].target_max;
-      q_team += c * agents_[j].q;
+      bootstrap += c * agents[j].target_max;
+      q_team += c * agents[j].q;
     }
     const Vector<Scalar> td = rewards + discount.cwiseProduct(bootstrap) - q_team;  // y - Q_team
     diag.loss = TdLossAndGradient(options_.loss, td, &d_loss);
     diag.mean_abs_td = double(td.cwiseAbs().mean());
     // dQ_team/dQ_j = c_j, and y is a constant (no gradient through the target).
-    for (int j = 0; j < n; ++j) agents_[j].d_q = -Scalar(team_weights[j]) * d_loss;
+    for (int j = 0; j < n; ++j) agents[j].d_q = -Scalar(team_weights[j]) * d_loss;
   } else {
     double loss = 0.0, abs_td = 0.0;
     for (int j = 0; j < n; ++j) {
-      const Vector<Scalar> td = rewards + discount.cwiseProduct(agents_[j].target_max) - agents_[j].q;
+      const Vector<Scalar> td = rewards + discount.cwiseProduct(agents[j].target_max) - agents[j].q;
       loss += TdLossAndGradient(options_.loss, td, &d_loss);
       abs_td += double(td.cwiseAbs().mean());
-      agents_[j].d_q = -d_loss;
+      agents[j].d_q = -d_loss;
     }
     diag.loss = loss;
     diag.mean_abs_td = abs_td / n;
   }
 
-  // Phase 3, per agent: backpropagate dLoss/dQ_j = phi(a_j) . dLoss/dc_j into the prediction network.
+  // Per agent: backpropagate dLoss/dQ_j = phi(a_j) . dLoss/dc_j into the prediction network.
   ParallelForAgents(n, [&](int j) {
-    AgentWorkspace& w = agents_[j];
+    AgentWorkspace& w = agents[j];
     const Mlp<Scalar>& network = team[j].prediction.network();
     if (!w.in_loss) {
       w.gradient = Vector<Scalar>::Zero(network.num_parameters());
@@ -188,46 +203,101 @@ UpdateDiagnostics TdUpdater<Scalar>::ComputeLossAndGradients(UpdateRule rule,
   });
   double total2 = 0.0;
   for (int j = 0; j < n; ++j) {
-    const double norm2 = double(agents_[j].gradient.squaredNorm());
+    const double norm2 = double(agents[j].gradient.squaredNorm());
     diag.agent_gradient_norm[j] = std::sqrt(norm2);
     total2 += norm2;
   }
   diag.gradient_norm = std::sqrt(total2);
   if (options_.max_gradient_norm > 0 && diag.gradient_norm > options_.max_gradient_norm) {
     const Scalar scale = Scalar(options_.max_gradient_norm / diag.gradient_norm);
-    for (int j = 0; j < n; ++j) agents_[j].gradient *= scale;
+    for (int j = 0; j < n; ++j) agents[j].gradient *= scale;
     diag.gradient_clipped = true;
   }
   return diag;
 }
 
 template <typename Scalar>
-UpdateDiagnostics TdUpdater<Scalar>::Update(UpdateRule rule, std::vector<AgentNetworks<Scalar>>& team,
-                                            const JointBatch<Scalar>& batch, std::span<const double> team_weights,
-                                            Rng& rng) {
-  UpdateDiagnostics diag = ComputeLossAndGradients(rule, team, batch, team_weights, rng);
+UpdateDiagnostics TdUpdater<Scalar>::ComputeLossAndGradients(UpdateRule rule,
+                                                             const std::vector<AgentNetworks<Scalar>>& team,
+                                                             const JointBatch<Scalar>& batch,
+                                                             std::span<const double> team_weights, Rng& rng) {
+  CheckShapes(rule, team, batch, team_weights);
+  if (options_.target == BootstrapTarget::kTwinMin) {
+    spdlog::critical("TdUpdater: the twin-min target needs the twin networks (ComputeTwinLossAndGradients)");
+    std::abort();
+  }
+  const Rng update_rng(rng.Next());  // one draw per update; agent streams derive from it
+  Bootstrap(rule, team, batch, team_weights, update_rng, &agents_);
+  return LossAndGradients(rule, team, batch, team_weights, &agents_);
+}
+
+template <typename Scalar>
+UpdateDiagnostics TdUpdater<Scalar>::ComputeTwinLossAndGradients(UpdateRule rule,
+                                                                 const std::vector<AgentNetworks<Scalar>>& team,
+                                                                 const std::vector<AgentNetworks<Scalar>>& twin,
+                                                                 const JointBatch<Scalar>& batch,
+                                                                 std::span<const double> team_weights, Rng& rng) {
+  CheckShapes(rule, team, batch, team_weights);
+  CheckShapes(rule, twin, batch, team_weights);
+  if (options_.target != BootstrapTarget::kTwinMin) {
+    spdlog::critical("TdUpdater: twin networks given to the {} target", BootstrapTargetName(options_.target));
+    std::abort();
+  }
+  const Rng update_rng(rng.Next());
+  // The same candidate actions for both networks (the same agent streams), then the element-wise min of the
+  // two bootstrap values: both networks are trained towards the one target y.
+  Bootstrap(rule, team, batch, team_weights, update_rng, &agents_);
+  Bootstrap(rule, twin, batch, team_weights, update_rng, &twin_agents_);
+  for (size_t j = 0; j < agents_.size(); ++j) {
+    agents_[j].target_max = agents_[j].target_max.cwiseMin(twin_agents_[j].target_max);
+    twin_agents_[j].target_max = agents_[j].target_max;
+  }
+  UpdateDiagnostics diag = LossAndGradients(rule, team, batch, team_weights, &agents_);
+  const UpdateDiagnostics twin_diag = LossAndGradients(rule, twin, batch, team_weights, &twin_agents_);
+  diag.twin_loss = twin_diag.loss;
+  diag.gradient_clipped = diag.gradient_clipped || twin_diag.gradient_clipped;
+  return diag;
+}
+
+template <typename Scalar>
+void TdUpdater<Scalar>::Step(std::vector<AgentNetworks<Scalar>>& team, const std::vector<AgentWorkspace>& workspaces) {
   const Scalar tau = Scalar(options_.tau);
   ParallelForAgents(static_cast<int>(team.size()), [&](int j) {
     AgentNetworks<Scalar>& agent = team[j];
     auto& prediction = agent.prediction.network().parameters();
-    if (agents_[j].in_loss) agent.optimizer.Step(agents_[j].gradient, &prediction);
+    if (workspaces[j].in_loss) agent.optimizer.Step(workspaces[j].gradient, &prediction);
     auto& target = agent.target.network().parameters();
     target = tau * prediction + (Scalar(1) - tau) * target;
   });
+}
+
+template <typename Scalar>
+UpdateDiagnostics TdUpdater<Scalar>::Update(UpdateRule rule, std::vector<AgentNetworks<Scalar>>& team,
+                                            std::vector<AgentNetworks<Scalar>>* twin, const JointBatch<Scalar>& batch,
+                                            std::span<const double> team_weights, Rng& rng) {
+  if (twin) {
+    UpdateDiagnostics diag = ComputeTwinLossAndGradients(rule, team, *twin, batch, team_weights, rng);
+    Step(team, agents_);
+    Step(*twin, twin_agents_);
+    return diag;
+  }
+  UpdateDiagnostics diag = ComputeLossAndGradients(rule, team, batch, team_weights, rng);
+  Step(team, agents_);
   return diag;
 }
 
 template <typename Scalar>
 UpdateDiagnostics TdUpdater<Scalar>::RelationalUpdate(std::vector<AgentNetworks<Scalar>>& team,
                                                       const JointBatch<Scalar>& batch, const RelationalGraph& graph,
-                                                      Rng& rng) {
-  return Update(UpdateRule::kRelational, team, batch, graph.team_weights(), rng);
+                                                      Rng& rng, std::vector<AgentNetworks<Scalar>>* twin) {
+  return Update(UpdateRule::kRelational, team, twin, batch, graph.team_weights(), rng);
 }
 
 template <typename Scalar>
 UpdateDiagnostics TdUpdater<Scalar>::IndependentUpdate(std::vector<AgentNetworks<Scalar>>& team,
-                                                       const JointBatch<Scalar>& batch, Rng& rng) {
-  return Update(UpdateRule::kIndependent, team, batch, {}, rng);
+                                                       const JointBatch<Scalar>& batch, Rng& rng,
+                                                       std::vector<AgentNetworks<Scalar>>* twin) {
+  return Update(UpdateRule::kIndependent, team, twin, batch, {}, rng);
 }
 
 template struct AgentNetworks<float>;

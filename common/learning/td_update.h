@@ -20,7 +20,10 @@
 //   loss       (y - Q)^2 or Huber (common/learning/td_loss.h) on the team's TD error (RQF, sum) or each agent's (IQF);
 //   target     the bootstrap value V_j(s'_j) that replaces max_a' Q_j^target(s'_j, a') above:
 //              kMax, kDouble (a'* = argmax of the prediction network at s'_j, valued by the target network),
-//              kTopFractionMean (the mean of the best top_fraction of the random search's sampled values);
+//              kTopFractionMean (the mean of the best top_fraction of the random search's sampled values),
+//              kTwinMin (two networks per agent, both trained towards one y whose bootstrap value is the
+//              element-wise min of the two target networks' maxima: the Q-functionals code's `minq`; the
+//              twin updates need the second team, and the first team is the one that acts);
 //   reward_clip  r clipped to [-reward_clip, reward_clip] in y;
 //   max_gradient_norm  all trained agents' gradients scaled together so that their global L2 norm is at most it.
 // An agent whose team weight is 0 is outside the loss: like a PyTorch parameter without a gradient,
@@ -73,7 +76,7 @@ struct JointBatch {
 };
 
 // The bootstrap value of an agent at s'.
-enum class BootstrapTarget { kMax, kDouble, kTopFractionMean };
+enum class BootstrapTarget { kMax, kDouble, kTopFractionMean, kTwinMin };
 
 const char* BootstrapTargetName(BootstrapTarget target);
 
@@ -100,6 +103,7 @@ struct UpdateDiagnostics {
   double mean_abs_td = 0;    // RQF: mean |y - Q_team|; IQF: mean over agents and batch of |y_j - Q_j|
   double gradient_norm = 0;  // L2 norm of all agents' gradients together, before any clip
   bool gradient_clipped = false;  // the gradients were scaled down to options.max_gradient_norm
+  double twin_loss = 0;           // kTwinMin: the twin networks' loss (`loss` is the first team's)
   std::vector<double> agent_mean_q;           // per agent
   std::vector<double> agent_mean_target_max;  // per agent: mean of the bootstrap value V_j(s'_j)
                                               // (max_a' Q_j^target(s'_j, a') with the paper's target)
@@ -129,11 +133,13 @@ class TdUpdater {
   const UpdateOptions& options() const { return options_; }
 
   // RQF update with the graph's team weights. REQUIRES: graph.num_agents() == team.size() == batch agents.
+  // `twin`: the second networks of kTwinMin (required with it, and only with it), updated alongside.
   UpdateDiagnostics RelationalUpdate(std::vector<AgentNetworks<Scalar>>& team, const JointBatch<Scalar>& batch,
-                                     const RelationalGraph& graph, Rng& rng);
+                                     const RelationalGraph& graph, Rng& rng,
+                                     std::vector<AgentNetworks<Scalar>>* twin = nullptr);
   // IQF update.
   UpdateDiagnostics IndependentUpdate(std::vector<AgentNetworks<Scalar>>& team, const JointBatch<Scalar>& batch,
-                                      Rng& rng);
+                                      Rng& rng, std::vector<AgentNetworks<Scalar>>* twin = nullptr);
 
   // The loss and dLoss/dPrediction-parameters of every agent (left in gradient(j)) without changing any
   // state: what one update would descend. team_weights is used by kRelational only.
@@ -141,6 +147,12 @@ class TdUpdater {
                                             const JointBatch<Scalar>& batch, std::span<const double> team_weights,
                                             Rng& rng);
   const Vector<Scalar>& gradient(int agent) const { return agents_[agent].gradient; }
+  // kTwinMin: the same for both teams; the twin's gradients are in twin_gradient(j).
+  UpdateDiagnostics ComputeTwinLossAndGradients(UpdateRule rule, const std::vector<AgentNetworks<Scalar>>& team,
+                                                const std::vector<AgentNetworks<Scalar>>& twin,
+                                                const JointBatch<Scalar>& batch,
+                                                std::span<const double> team_weights, Rng& rng);
+  const Vector<Scalar>& twin_gradient(int agent) const { return twin_agents_[agent].gradient; }
 
  private:
   struct AgentWorkspace {
@@ -159,13 +171,26 @@ class TdUpdater {
     bool in_loss = true;            // false when the agent's team weight is 0
   };
 
+  void CheckShapes(UpdateRule rule, const std::vector<AgentNetworks<Scalar>>& team, const JointBatch<Scalar>& batch,
+                   std::span<const double> team_weights) const;
+  // Per agent: the bootstrap value V_j(s'_j) (target_max) and Q_j(s_j, a_j) of `team` into `workspaces`.
+  void Bootstrap(UpdateRule rule, const std::vector<AgentNetworks<Scalar>>& team, const JointBatch<Scalar>& batch,
+                 std::span<const double> team_weights, const Rng& update_rng, std::vector<AgentWorkspace>* workspaces);
+  // The TD errors from the workspaces' bootstrap values and Q, the loss, and each agent's gradient (clipped).
+  UpdateDiagnostics LossAndGradients(UpdateRule rule, const std::vector<AgentNetworks<Scalar>>& team,
+                                     const JointBatch<Scalar>& batch, std::span<const double> team_weights,
+                                     std::vector<AgentWorkspace>* workspaces);
+  // One Adam step of the agents in the loss, and every target's soft update.
+  void Step(std::vector<AgentNetworks<Scalar>>& team, const std::vector<AgentWorkspace>& workspaces);
   UpdateDiagnostics Update(UpdateRule rule, std::vector<AgentNetworks<Scalar>>& team,
-                           const JointBatch<Scalar>& batch, std::span<const double> team_weights, Rng& rng);
+                           std::vector<AgentNetworks<Scalar>>* twin, const JointBatch<Scalar>& batch,
+                           std::span<const double> team_weights, Rng& rng);
   void ParallelForAgents(int n, const std::function<void(int)>& fn);
 
   UpdateOptions options_;
   ThreadPool* pool_;
   std::vector<AgentWorkspace> agents_;
+  std::vector<AgentWorkspace> twin_agents_;  // kTwinMin: the second networks
 };
 
 extern template struct AgentNetworks<float>;

@@ -12,6 +12,7 @@
 
 #include <gtest/gtest.h>
 
+#include "learner/learner_checkpoint.h"
 #include "learner/round_statistics.h"
 #include "tests/learner/learner_test_util.h"
 
@@ -413,6 +414,35 @@ TEST(LearnerEngineTest, CheckpointThenRestoreThenContinueEqualsRunningStraightTh
   EXPECT_EQ(int64_t(train.size()), 1 + a.global_episodes);
   for (size_t i = 1; i < train.size(); ++i)
     EXPECT_EQ(train[i].substr(0, train[i].find(',')), std::to_string(i));
+  std::filesystem::remove_all(run_dir);
+}
+
+TEST(LearnerEngineTest, ATwinMinLearnerCheckpointsItsSecondNetworksAndResumesExactly) {
+  const auto run_dir = TempRunDir("twin");
+  const config::RunConfig config = SmallConfig(R"pb(learner { target: TWIN_MIN })pb");
+  auto straight = MakeEngine(config);
+  const auto stream = MakeStream(straight->config_hash(), 60, 11);
+  const size_t half = stream.size() / 2;
+  Feed(*straight, stream, 0, stream.size());
+  std::filesystem::path written_path;
+  {
+    auto first = MakeEngine(config, run_dir, /*snapshot_replay=*/true);
+    Feed(*first, stream, 0, half);
+    auto written = first->WriteCheckpoint();
+    ASSERT_TRUE(written.ok()) << written.status().ToString();
+    written_path = *written;
+  }
+  checkpoint::Checkpoint ckpt;
+  ASSERT_TRUE(ReadProtoFile(written_path, &ckpt).ok());
+  EXPECT_EQ(ckpt.agents_size(), 4);
+  EXPECT_EQ(ckpt.twin_agents_size(), 4);
+  EXPECT_NE(ckpt.twin_agents(0).prediction(0), ckpt.agents(0).prediction(0));  // two networks, not one copied
+  auto resumed = MakeEngine(config, run_dir, /*snapshot_replay=*/true);
+  ASSERT_TRUE(resumed->Restore(written_path).ok());
+  Feed(*resumed, stream, half, stream.size());
+  // The first networks depend on the second through every target: equal teams mean the twins resumed too.
+  EXPECT_GT(resumed->Stats().updates, 0);
+  ExpectSameTeam(*straight, *resumed);
   std::filesystem::remove_all(run_dir);
 }
 

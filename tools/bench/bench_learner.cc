@@ -24,6 +24,7 @@
 #include "common/blas_threads.h"
 #include "common/learning/td_update.h"
 #include "tools/bench/blas_kernel.h"
+#include "tools/bench/cpu_info.h"
 #include "tools/bench/flop_peak.h"
 
 namespace rqf {
@@ -68,10 +69,14 @@ struct Timing {
   double median_ms = 0, min_ms = 0, max_ms = 0;
 };
 
-Timing TimeUpdates(const Options& o, UpdateRule rule, const QFunctionalSpec& spec, ThreadPool& pool) {
+// target: the bootstrap rule (kTwinMin also times the second networks' update).
+Timing TimeUpdates(const Options& o, UpdateRule rule, const QFunctionalSpec& spec, ThreadPool& pool,
+                   BootstrapTarget target = BootstrapTarget::kMax) {
   using Clock = std::chrono::steady_clock;
   Rng rng(7);
   auto team = MakeTeam<float>(o.agents, spec, AdamOptions{}, rng);
+  auto twin = MakeTeam<float>(target == BootstrapTarget::kTwinMin ? o.agents : 0, spec, AdamOptions{}, Rng(8));
+  std::vector<AgentNetworks<float>>* twin_team = target == BootstrapTarget::kTwinMin ? &twin : nullptr;
   JointBatch<float> batch;
   batch.Resize(o.agents, o.observation_dim, 2, o.batch);
   for (int j = 0; j < o.agents; ++j) {
@@ -83,13 +88,14 @@ Timing TimeUpdates(const Options& o, UpdateRule rule, const QFunctionalSpec& spe
   for (int b = 0; b < o.batch; ++b) batch.terminals[b] = (b % 50 == 0) ? 1.f : 0.f;
   UpdateOptions update_options;
   update_options.maximizer.num_samples = o.samples;
+  update_options.target = target;
   TdUpdater<float> updater(update_options, &pool);
   const RelationalGraph graph = RelationalGraph::PaperBefore(o.agents);
   auto step = [&] {
     if (rule == UpdateRule::kRelational) {
-      updater.RelationalUpdate(team, batch, graph, rng);
+      updater.RelationalUpdate(team, batch, graph, rng, twin_team);
     } else {
-      updater.IndependentUpdate(team, batch, rng);
+      updater.IndependentUpdate(team, batch, rng, twin_team);
     }
   };
   for (int i = 0; i < o.warmup; ++i) step();
@@ -202,6 +208,9 @@ int Main(int argc, char** argv) {
   const double peak = bench::MeasureFmaPeakGflops(threads);
   const Timing rqf = TimeUpdates(o, UpdateRule::kRelational, spec, pool);
   const Timing iqf = TimeUpdates(o, UpdateRule::kIndependent, spec, pool);
+  // The stabilisers that add work: the double-Q target (one more forward pass at s') and the twin networks.
+  const Timing rqf_double = TimeUpdates(o, UpdateRule::kRelational, spec, pool, BootstrapTarget::kDouble);
+  const Timing rqf_twin = TimeUpdates(o, UpdateRule::kRelational, spec, pool, BootstrapTarget::kTwinMin);
   const double gflops = flops / (rqf.median_ms * 1e-3) * 1e-9;
 
   std::string torch_json;
@@ -221,6 +230,10 @@ int Main(int argc, char** argv) {
   fmt::print("\n{:<28} {:>10} {:>10} {:>10}\n", "update", "median ms", "min ms", "max ms");
   fmt::print("{:<28} {:>10.2f} {:>10.2f} {:>10.2f}\n", "rqf (C++, Eigen)", rqf.median_ms, rqf.min_ms, rqf.max_ms);
   fmt::print("{:<28} {:>10.2f} {:>10.2f} {:>10.2f}\n", "iqf (C++, Eigen)", iqf.median_ms, iqf.min_ms, iqf.max_ms);
+  fmt::print("{:<28} {:>10.2f} {:>10.2f} {:>10.2f}\n", "rqf, target DOUBLE", rqf_double.median_ms,
+             rqf_double.min_ms, rqf_double.max_ms);
+  fmt::print("{:<28} {:>10.2f} {:>10.2f} {:>10.2f}\n", "rqf, target TWIN_MIN", rqf_twin.median_ms, rqf_twin.min_ms,
+             rqf_twin.max_ms);
   if (torch_rqf > 0) {
     fmt::print("{:<28} {:>10.2f}\n", "rqf (PyTorch reference)", torch_rqf);
     fmt::print("{:<28} {:>10.2f}\n", "iqf (PyTorch reference)", torch_iqf);
@@ -237,6 +250,8 @@ int Main(int argc, char** argv) {
       "\"peak_gflops\": {:.1f}, \"fraction_of_peak\": {:.3f}, \"flops_per_update\": {:.4g}, \"threads\": {}, "
       "\"batch\": {}, \"agents\": {}, \"target_samples\": {}, \"blas\": \"{}\"",
       rqf.median_ms, iqf.median_ms, gflops, peak, gflops / peak, flops, threads, o.batch, o.agents, o.samples, blas);
+  json += fmt::format(", \"rqf_double_ms_per_update\": {:.3f}, \"rqf_twin_min_ms_per_update\": {:.3f}",
+                      rqf_double.median_ms, rqf_twin.median_ms);
   if (torch_rqf > 0) {
     json += fmt::format(
         ", \"torch_ms_per_update\": {:.3f}, \"torch_iqf_ms_per_update\": {:.3f}, \"speedup_vs_torch\": {:.2f}, "
@@ -245,7 +260,9 @@ int Main(int argc, char** argv) {
         JsonField(torch_json, "openblas_coretype"), JsonField(torch_json, "formulation"),
         JsonField(torch_json, "threads"));
   }
-  json += "}";
+  const bench::CpuInfo cpu = bench::ReadCpuInfo();
+  json += ", " + bench::CpuJsonFields(cpu) + "}";
+  fmt::print("CPU: {} ({} cores, {}; this build: {})\n", cpu.model, cpu.cores, cpu.cpu_isa, cpu.build_isa);
   fmt::print("{}\n", json);
   return 0;
 }

@@ -251,6 +251,65 @@ TEST(TdStabilisersTest, TheRewardClipBoundsTheRewardInTheTarget) {
   EXPECT_NEAR(loss, hand, 1e-12);
 }
 
+TEST(TdStabilisersTest, TwinMinBootstrapsFromTheSmallerOfTheTwoTargetMaxima) {
+  const int agents = 2;
+  const auto team = SmallTeam<double>(agents, 61);
+  const auto twin = SmallTeam<double>(agents, 62);  // other weights: the two maxima differ
+  const JointBatch<double> batch = RandomBatch<double>(agents, 4, 16, 63);
+  const std::vector<double> weights = {1.0, 0.5};
+  UpdateOptions options = Exact();
+  options.target = BootstrapTarget::kTwinMin;
+  TdUpdater<double> updater(options, nullptr);
+  Rng rng(6);
+  const UpdateDiagnostics d =
+      updater.ComputeTwinLossAndGradients(UpdateRule::kRelational, team, twin, batch, weights, rng);
+  // By hand: V_j = min(max Q_j^target, max Q_j^twin target) per sample; one y for both teams.
+  const int b = batch.batch_size();
+  Vector<double> bootstrap = Vector<double>::Zero(b), q_team = Vector<double>::Zero(b), q_twin = Vector<double>::Zero(b);
+  int first_smaller = 0, second_smaller = 0;
+  for (int j = 0; j < agents; ++j) {
+    Vector<double> max1, max2, q1, q2;
+    ExactTargetMax(team[j], batch.next_observations[j], &max1, nullptr);
+    ExactTargetMax(twin[j], batch.next_observations[j], &max2, nullptr);
+    const Vector<double> v = max1.cwiseMin(max2);
+    EXPECT_NEAR(d.agent_mean_target_max[j], v.mean(), 1e-12) << "agent " << j;
+    for (int i = 0; i < b; ++i) (max1[i] < max2[i] ? first_smaller : second_smaller) += 1;
+    MlpWorkspace<double> ws;
+    Matrix<double> phi;
+    team[j].prediction.Values(batch.observations[j], batch.actions[j], &ws, &phi, &q1);
+    twin[j].prediction.Values(batch.observations[j], batch.actions[j], &ws, &phi, &q2);
+    bootstrap += weights[j] * v;
+    q_team += weights[j] * q1;
+    q_twin += weights[j] * q2;
+  }
+  EXPECT_GT(first_smaller, 0);  // the min takes from both networks in this case
+  EXPECT_GT(second_smaller, 0);
+  const Vector<double> y = batch.rewards + options.gamma * (Vector<double>::Ones(b) - batch.terminals).cwiseProduct(bootstrap);
+  EXPECT_NEAR(d.loss, (y - q_team).squaredNorm() / b, 1e-10);
+  EXPECT_NEAR(d.twin_loss, (y - q_twin).squaredNorm() / b, 1e-10);
+  EXPECT_GT(updater.twin_gradient(0).norm(), 0.0);
+}
+
+TEST(TdStabilisersTest, TwinMinTrainsBothNetworksAndSoftUpdatesBothTargets) {
+  auto team = SmallTeam<float>(2, 71);
+  auto twin = SmallTeam<float>(2, 72);
+  const JointBatch<float> batch = RandomBatch<float>(2, 4, 32, 73);
+  UpdateOptions options;
+  options.target = BootstrapTarget::kTwinMin;
+  TdUpdater<float> updater(options, nullptr);
+  const Vector<float> team_before = team[1].prediction.network().parameters();
+  const Vector<float> twin_before = twin[1].prediction.network().parameters();
+  const Vector<float> twin_target_before = twin[1].target.network().parameters();
+  Rng rng(7);
+  updater.IndependentUpdate(team, batch, rng, &twin);
+  EXPECT_NE(team[1].prediction.network().parameters(), team_before);
+  EXPECT_NE(twin[1].prediction.network().parameters(), twin_before);
+  const Vector<float> expected_target =
+      0.01f * twin[1].prediction.network().parameters() + 0.99f * twin_target_before;
+  EXPECT_LT((twin[1].target.network().parameters() - expected_target).cwiseAbs().maxCoeff(), 1e-6f);
+  EXPECT_EQ(twin[1].optimizer.step(), 1);
+}
+
 TEST(TdStabilisersTest, OptionsAreValidatedAgainstTheBasisAndTheMaximizer) {
   BasisSpec basis;
   UpdateOptions options;
