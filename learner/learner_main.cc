@@ -126,8 +126,14 @@ rqf::Status RunLearner(const Flags& flags, const CLI::App& app) {
     RQF_RETURN_IF_ERROR(rqf::WriteRunId(run_dir, run_id));
   }
 
+  // The DDS options: the config's transport section, each flag given on the command line overriding it.
+  rqf::transport::ParticipantOptions dds =
+      rqf::ParticipantOptionsFromConfig(config.transport(), "rqf-learner");
+  rqf::transport::OverrideFromGivenFlags(app, flags.dds, &dds);
+
   rqf::LearnerEngineOptions engine_options;
   engine_options.run_id = run_id;
+  engine_options.transport = "DDS domain " + std::to_string(dds.domain_id) + ", topic prefix '" + dds.topic_prefix + "'";
   engine_options.run_dir = run_dir;
   engine_options.update_threads = flags.update_threads;
   engine_options.stats_every_updates = flags.stats_every_updates;
@@ -145,11 +151,6 @@ rqf::Status RunLearner(const Flags& flags, const CLI::App& app) {
     spdlog::info("rqf-learner: resumed at {} updates, {} env steps, {} episodes, weights version {}",
                  stats.updates, stats.env_steps, stats.global_episodes, stats.weights_version);
   }
-
-  // The DDS options: the config's transport section, each flag given on the command line overriding it.
-  rqf::transport::ParticipantOptions dds =
-      rqf::ParticipantOptionsFromConfig(config.transport(), "rqf-learner");
-  rqf::transport::OverrideFromGivenFlags(app, flags.dds, &dds);
 
   rqf::LearnerProcessOptions process_options;
   process_options.control_period = std::chrono::milliseconds(flags.control_period_ms);

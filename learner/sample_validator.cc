@@ -124,9 +124,22 @@ std::optional<RejectReason> SampleValidator::Check(const TransitionBatch& batch)
 }
 
 void SampleValidator::Reject(RejectReason reason, const TransitionBatch& batch, const std::string& detail) {
+  bool new_foreign_run = false;
   {
     std::lock_guard<std::mutex> lock(mu_);
     ++rejected_[int(reason)];
+    constexpr size_t kMaxForeignRuns = 16;  // a bound on the set, whatever arrives
+    if (reason == RejectReason::kForeignRun && foreign_runs_.size() < kMaxForeignRuns) {
+      new_foreign_run = foreign_runs_.insert(batch.run_id()).second;
+    }
+  }
+  if (new_foreign_run) {
+    // Two runs that share a domain and prefix each reject the other's samples; say so once, plainly.
+    spdlog::warn("learner: another run (run id '{}') is on {}: its actors' samples reach this learner and are "
+                 "rejected (this run is '{}'). Give each run its own --dds-domain or --dds-prefix.",
+                 batch.run_id(),
+                 expectations_.transport.empty() ? "this run's DDS domain and topic prefix" : expectations_.transport,
+                 expectations_.run_id);
   }
   int64_t suppressed = 0;
   if (log_throttle_.ShouldLog(RejectReasonName(reason), &suppressed)) {
@@ -153,6 +166,11 @@ std::map<std::string, int64_t> SampleValidator::RejectedByReason() const {
   std::map<std::string, int64_t> counts;
   for (int r = 0; r < kNumRejectReasons; ++r) counts[RejectReasonName(RejectReason(r))] = rejected_[r];
   return counts;
+}
+
+std::vector<std::string> SampleValidator::ForeignRuns() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return {foreign_runs_.begin(), foreign_runs_.end()};
 }
 
 std::map<uint32_t, ActorLedger> SampleValidator::actors() const {

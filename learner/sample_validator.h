@@ -18,9 +18,11 @@
 #include <array>
 #include <cstdint>
 #include <map>
+#include <set>
 #include <mutex>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "idl/episode_report.h"
 #include "idl/transition_batch.h"
@@ -51,6 +53,9 @@ struct SampleExpectations {
   int64_t max_steps_per_batch = 100000;
   // Actions up to 1 + action_tolerance in magnitude pass (float rounding of a clipped action).
   float action_tolerance = 1e-5f;
+  // Where the samples come from, for the warning about another run on it ("DDS domain 0, topic prefix
+  // 'rqf'"); empty: "this run's DDS domain and topic prefix".
+  std::string transport;
 };
 
 // What the learner knows of one actor process's stream.
@@ -78,6 +83,9 @@ class SampleValidator {
   // Every reason's count by name (zeros included).
   std::map<std::string, int64_t> RejectedByReason() const;
   std::map<uint32_t, ActorLedger> actors() const;
+  // The run ids of other runs whose batches arrived (each warned of once, when its first batch came), in order
+  // of their names; at most 16 are kept.
+  std::vector<std::string> ForeignRuns() const;
 
   // For a resumed learner: counters and ledgers as checkpointed. Unknown reason names are an error
   // (returns false).
@@ -93,6 +101,7 @@ class SampleValidator {
   mutable std::mutex mu_;
   std::array<int64_t, kNumRejectReasons> rejected_{};  // guarded by mu_
   std::map<uint32_t, ActorLedger> actors_;             // guarded by mu_
+  std::set<std::string> foreign_runs_;                 // guarded by mu_; the first kMaxForeignRuns warned of
 };
 
 // Checks an EpisodeReport from rqf/episodes: empty if it may be counted, else the reason

@@ -74,6 +74,25 @@ TEST(SampleValidatorTest, RejectsAndCountsEachBadKindByReason) {
   EXPECT_TRUE(validator.actors().empty());
 }
 
+TEST(SampleValidatorTest, RemembersEachOtherRunOnTheSameDomainOnceAndBounded) {
+  SampleValidator validator = MakeValidator();
+  Rng rng(3);
+  for (int i = 0; i < 3; ++i) {
+    TransitionBatch batch = MakeBatch(kHash, 0, uint64_t(i), 5, rng);
+    batch.run_id("other-run");
+    EXPECT_EQ(validator.Check(batch), RejectReason::kForeignRun);
+  }
+  EXPECT_EQ(validator.ForeignRuns(), std::vector<std::string>{"other-run"});  // warned of once
+  EXPECT_EQ(validator.rejected(RejectReason::kForeignRun), 3);
+  for (int r = 0; r < 40; ++r) {
+    TransitionBatch batch = MakeBatch(kHash, 1, 0, 5, rng);
+    batch.run_id("run-" + std::to_string(r));
+    validator.Check(batch);
+  }
+  EXPECT_EQ(validator.ForeignRuns().size(), 16u);
+  EXPECT_EQ(validator.rejected(RejectReason::kForeignRun), 43);  // every one still counted
+}
+
 TEST(SampleValidatorTest, AcceptsAnActionJustAboveOneWithinTheTolerance) {
   SampleValidator validator = MakeValidator();
   Rng rng(3);

@@ -3,6 +3,8 @@
 #include <signal.h>
 
 #include <cstdio>
+#include <set>
+#include <string>
 #include <thread>
 
 #include <spdlog/spdlog.h>
@@ -39,6 +41,7 @@ class Launcher::Monitor {
  public:
   static std::unique_ptr<Monitor> Create(const transport::ParticipantOptions& options) {
     auto monitor = std::make_unique<Monitor>();
+    monitor->where_ = "DDS domain " + std::to_string(options.domain_id) + ", topic prefix '" + options.topic_prefix + "'";
     if (!transport::Participant::Create(options, &monitor->participant_).ok() ||
         !transport::Reader<Control>::Create(*monitor->participant_, &monitor->control_).ok() ||
         !HeartbeatReader::Create(*monitor->participant_, &monitor->status_).ok()) {
@@ -51,7 +54,10 @@ class Launcher::Monitor {
   void Update(const std::string& run_id, ProgressSnapshot* snapshot) {
     if (control_->Take(16, milliseconds(0), &controls_).ok()) {
       for (const Control& c : controls_) {
-        if (c.run_id() != run_id) continue;
+        if (c.run_id() != run_id) {
+          WarnOfAnotherRun(c.run_id(), run_id);
+          continue;
+        }
         snapshot->global_episodes = int64_t(c.global_episodes());
         snapshot->global_env_steps = int64_t(c.global_env_steps());
         snapshot->phase = c.phase();
@@ -60,7 +66,11 @@ class Launcher::Monitor {
     }
     if (status_->Take(64, milliseconds(0), &beats_).ok()) {
       for (const Heartbeat& beat : beats_) {
-        if (beat.run_id != run_id || beat.process_kind != uint8_t(ProcessKind::kLearner)) continue;
+        if (beat.process_kind != uint8_t(ProcessKind::kLearner)) continue;
+        if (beat.run_id != run_id) {
+          WarnOfAnotherRun(beat.run_id, run_id);
+          continue;
+        }
         snapshot->env_steps_per_s = beat.env_steps_per_s;
         snapshot->updates_per_s = beat.updates_per_s;
       }
@@ -68,6 +78,18 @@ class Launcher::Monitor {
   }
 
  private:
+  // Once per other run: a learner of another run shares the domain and prefix, so each learner rejects the
+  // other's actors' samples (both runs go on, each with fewer samples than its actors sent).
+  void WarnOfAnotherRun(const std::string& other, const std::string& own) {
+    constexpr size_t kMaxRuns = 16;
+    if (own.empty() || other.empty() || other_runs_.size() >= kMaxRuns || !other_runs_.insert(other).second) return;
+    spdlog::warn("rqf-launch: another run (run id '{}') is on {}, the same as this run '{}': the two learners "
+                 "reject each other's actors' samples. Give each run its own --dds-domain or --dds-prefix.",
+                 other, where_, own);
+  }
+
+  std::string where_;
+  std::set<std::string> other_runs_;
   std::unique_ptr<transport::Participant> participant_;
   std::unique_ptr<transport::Reader<Control>> control_;
   std::unique_ptr<HeartbeatReader> status_;
@@ -246,6 +268,8 @@ Status Launcher::Run() {
     if (const std::optional<ProcessExit> exit = learner_.process->Poll()) {
       if (!exit->signalled && exit->code == 0) {
         summary_.completed = true;
+        summary_.last_progress.run_complete = true;
+        summary_.last_progress.seconds = std::chrono::duration<double>(now - started_).count();
         break;
       }
       if (!exit->signalled && exit->code == 2) {
