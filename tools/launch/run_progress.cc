@@ -1,5 +1,7 @@
 #include "tools/launch/run_progress.h"
 
+#include <algorithm>
+
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -52,10 +54,15 @@ std::string FormatDuration(std::optional<double> seconds) {
 std::string FormatProgress(const ProgressSnapshot& s, std::optional<double> eta_seconds) {
   std::string line;
   char buffer[96];
-  const double percent = s.total_episodes > 0 ? 100.0 * double(s.global_episodes) / double(s.total_episodes) : 0;
-  std::snprintf(buffer, sizeof(buffer), "episodes %lld/%lld (%.0f%%)", (long long)s.global_episodes,
+  // Episodes granted insert credit before the learner reached the total may still finish after it: they are
+  // counted apart, so the run's own count never passes its total.
+  const int64_t counted = s.total_episodes > 0 ? std::min(s.global_episodes, s.total_episodes) : s.global_episodes;
+  const int64_t beyond = s.global_episodes - counted;
+  const double percent = s.total_episodes > 0 ? 100.0 * double(counted) / double(s.total_episodes) : 0;
+  std::snprintf(buffer, sizeof(buffer), "episodes %lld/%lld (%.0f%%)", (long long)counted,
                 (long long)s.total_episodes, percent);
   line += buffer;
+  if (beyond > 0) line += " +" + std::to_string(beyond) + " begun before the end";
   line += s.phase == 0 ? " warm-up" : "";
   line += " | " + WithThousands(s.env_steps_per_s) + " env steps/s";
   line += " | " + WithThousands(s.updates_per_s) + " updates/s";
@@ -66,10 +73,16 @@ std::string FormatProgress(const ProgressSnapshot& s, std::optional<double> eta_
   } else {
     line += " | eval -";
   }
-  line += " | " + std::to_string(s.live_actors) + " actors";
-  if (s.actor_restarts > 0) line += " (" + std::to_string(s.actor_restarts) + " restarts)";
+  if (s.run_complete) {
+    // The actors exit when the run is complete: their count then says nothing.
+    line += " | done";
+    if (s.actor_restarts > 0) line += " (" + std::to_string(s.actor_restarts) + " actor restarts)";
+  } else {
+    line += " | " + std::to_string(s.live_actors) + " actors";
+    if (s.actor_restarts > 0) line += " (" + std::to_string(s.actor_restarts) + " restarts)";
+  }
   if (s.learner_restarts > 0) line += " | learner restarts " + std::to_string(s.learner_restarts);
-  line += " | ETA " + FormatDuration(eta_seconds);
+  line += " | " + (s.run_complete ? "in " + FormatDuration(s.seconds) : "ETA " + FormatDuration(eta_seconds));
   return line;
 }
 

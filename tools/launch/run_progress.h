@@ -26,6 +26,7 @@ struct ProgressSnapshot {
   int actor_restarts = 0;
   int learner_restarts = 0;
   double seconds = 0;              // since the launch
+  bool run_complete = false;       // the learner finished the run
 };
 
 // Estimates the time left from the episode rate since the first episode was seen (the warm-up and
@@ -41,7 +42,7 @@ class EtaEstimator {
 };
 
 // "episodes 40/80 (50%) | 2,310 env steps/s | 194 updates/s | eval -239.2 ± 59.8 (round 2) | 3 actors |
-//  ETA 0:00:03"
+//  ETA 0:00:03"; at the end "episodes 80/80 (100%) +3 begun before the end | ... | done | in 0:00:05".
 std::string FormatProgress(const ProgressSnapshot& snapshot, std::optional<double> eta_seconds);
 
 // "1:02:03" (hours not padded), "-" for nullopt.

@@ -57,6 +57,21 @@ TEST(FormatProgressTest, ShowsEpisodesRatesLastEvalActorsAndEta) {
             "episodes 40/80 (50%) warm-up | 12,346 env steps/s | 194 updates/s | eval - | 3 actors | ETA -");
 }
 
+TEST(FormatProgressTest, AtTheEndEpisodesBegunBeforeTheEndAreCountedApartAndTheActorsAreNotCounted) {
+  ProgressSnapshot s;
+  s.global_episodes = 83;
+  s.total_episodes = 80;
+  s.phase = 1;
+  s.env_steps_per_s = 2000;
+  s.updates_per_s = 200;
+  s.live_actors = 0;
+  s.run_complete = true;
+  s.seconds = 4.4;
+  EXPECT_EQ(FormatProgress(s, std::nullopt),
+            "episodes 80/80 (100%) +3 begun before the end | 2,000 env steps/s | 200 updates/s | eval - | done | "
+            "in 0:00:04");
+}
+
 class ReadLastEvalRowTest : public ::testing::Test {
  protected:
   std::filesystem::path path_ = std::filesystem::temp_directory_path() /
