@@ -36,6 +36,7 @@
 #include "common/learning/action_maximizer.h"
 #include "common/learning/q_functional.h"
 #include "common/rng.h"
+#include "tools/bench/cpu_info.h"
 
 namespace rqf {
 namespace {
@@ -316,6 +317,8 @@ int Main(int argc, char** argv) {
         "uniform-random policy return: {:.2f} +- {:.2f} (95% CI, {} episodes), upside down in {:.1f}%\n",
         baseline.mean, baseline.ci95, o.episodes, 100.0 * baseline.flip_fraction);
   }
+  const bench::CpuInfo cpu = bench::ReadCpuInfo();
+  fmt::print("CPU: {} ({} cores, {}; this build: {})\n", cpu.model, cpu.cores, cpu.cpu_isa, cpu.build_isa);
   const double policy_vs_raw = policy_search.median / raw_rate.median;
   fmt::print(
       "{{\"bench\": \"env\", \"integrator\": \"{}\", \"frame_skip\": {}, \"steps_per_run\": {}, \"repeats\": "
@@ -333,7 +336,7 @@ int Main(int argc, char** argv) {
       "\"target_policy_vs_raw_0_8_met\": {}, \"target_4000_steps_per_s_met\": {}, "
       "\"random_policy_episodes\": {}, \"random_policy_mean_return\": {:.3f}, \"random_policy_ci95\": "
       "{:.3f}, "
-      "\"random_policy_flip_fraction\": {:.4f}}}\n",
+      "\"random_policy_flip_fraction\": {:.4f}, {}}}\n",
       integrator, config.frame_skip, o.steps, o.repeats, raw_rate.wall_median, random_rate.wall_median,
       policy_search.wall_median, raw_rate.median, random_rate.median, policy_search.median,
       policy_exact.median, policy_vs_raw, policy_exact.median / raw_rate.median,
@@ -341,7 +344,7 @@ int Main(int argc, char** argv) {
       policy_exact_k1.median, policy_search_k1.median / raw_rate.median,
       policy_exact_k1.median / raw_rate.median, search_us_k1, exact_us_k1,
       policy_vs_raw >= 0.8 ? "true" : "false", policy_search.median >= 4000 ? "true" : "false", o.episodes,
-      baseline.mean, baseline.ci95, baseline.flip_fraction);
+      baseline.mean, baseline.ci95, baseline.flip_fraction, bench::CpuJsonFields(cpu));
   return 0;
 }
 

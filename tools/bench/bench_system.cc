@@ -2,7 +2,7 @@
 // schedule -- the learner and N train actors as real processes over DDS (what rqf-launch runs), against the
 // same work wired as threads of one process with no transport (the in-process mode, tools/train).
 //
-// Per N in --actors (default 1, 2, 4) and per mode, --repeats runs of configs/paper-rqf.textproto with
+// Per N in --actors (default 1, 2) and per mode, --repeats runs of configs/paper-rqf.textproto with
 // total_training_episodes = --episodes, no evaluation, the malfunction halfway; measured over the training
 // window (from the 100th update to 95% of the episodes, so that process start, DDS discovery and the
 // warm-up do not count):
@@ -38,6 +38,7 @@
 #include "common/process/json_line.h"
 #include "common/transport/participant_config.h"
 #include "tools/bench/blas_kernel.h"
+#include "tools/bench/cpu_info.h"
 #include "tools/launch/launcher.h"
 #include "tools/train/in_process_run.h"
 
@@ -55,9 +56,11 @@ namespace rqf {
 namespace {
 
 struct Options {
-  std::vector<int> actors = {1, 2, 4};
+  // Defaults sized to finish within ~10 min on a 2-core AVX2 machine (12 runs of ~40 s; the learner's update
+  // takes 18-25 ms there, 7.6 ms with AVX-512): --actors 1 2 4 --episodes 400 measure more.
+  std::vector<int> actors = {1, 2};
   int repeats = 3;
-  int episodes = 400;
+  int episodes = 200;
   int update_threads = 1;
   std::string config = std::string(RQF_SOURCE_DIR) + "/configs/paper-rqf.textproto";
   std::string work_dir;
@@ -240,6 +243,8 @@ Status Run(const Options& o) {
   std::filesystem::remove_all(dir);
   std::vector<Row> rows;
   int run_index = 0;
+  const int total_runs = int(o.actors.size()) * o.repeats * 2;
+  const auto started = std::chrono::steady_clock::now();
   for (int n : o.actors) {
     Row row;
     row.actors = n;
@@ -253,6 +258,10 @@ Status Run(const Options& o) {
                      n, dds ? "DDS" : "in-process", rep + 1, r.env_steps_per_s, r.updates_per_s,
                      r.weights_latency_ms_p50, r.weights_latency_ms_p99, r.policy_lag, r.transitions_lost, r.seconds);
         (dds ? row.dds : row.in_process).push_back(r);
+        // Progress and an ETA from the mean time per run so far (the runs are of the same length).
+        const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+        spdlog::info("rqf-bench-system: run {}/{} done, {:.0f} s elapsed, ETA {:.0f} s", run_index, total_runs,
+                     elapsed, elapsed / run_index * (total_runs - run_index));
         std::filesystem::remove_all(RunDirectory(config));
       }
     }
@@ -315,6 +324,10 @@ Status Run(const Options& o) {
   }
   results += "]";
   json.Raw("by_actors", results);
+  const bench::CpuInfo cpu = bench::ReadCpuInfo();
+  json.Add("cpu_model", cpu.model).Add("cpu_isa", cpu.cpu_isa).Add("build_isa", cpu.build_isa)
+      .Add("cpu_cores", int64_t(cpu.cores));
+  fmt::print("CPU: {} ({} cores, {}; this build: {})\n", cpu.model, cpu.cores, cpu.cpu_isa, cpu.build_isa);
   std::filesystem::remove_all(dir);
   json.Print();
   return Status::Ok();

@@ -1,4 +1,4 @@
-add_executable(rqf-bench-system bench_system.cc blas_kernel.cc)
+add_executable(rqf-bench-system bench_system.cc blas_kernel.cc cpu_info.cc)
 target_link_libraries(rqf-bench-system PRIVATE rqf_launch rqf_in_process rqf_transport_config rqf_config rqf_process
                       CLI11::CLI11)
 target_compile_definitions(rqf-bench-system PRIVATE RQF_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
