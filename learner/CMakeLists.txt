@@ -29,6 +29,7 @@ add_library(rqf_learner_engine STATIC
   log_throttle.cc
   replay_snapshot.cc
   round_statistics.cc
+  run_identity.cc
   sample_validator.cc
   weights_hash.cc
 )
@@ -39,7 +40,6 @@ target_link_libraries(rqf_learner_engine PUBLIC rqf_learner_core rqf_learner_sta
 # that it is testable; rqf-learner is the process.
 add_library(rqf_learner_process STATIC
   learner_process.cc
-  run_identity.cc
 )
 target_link_libraries(rqf_learner_process PUBLIC rqf_learner_engine rqf_transport rqf_transport_config rqf_atomic_file spdlog::spdlog)
 

@@ -7,6 +7,7 @@
 
 #include "actor/ant_model.h"
 #include "common/config/config_loader.h"
+#include "learner/run_identity.h"
 
 namespace rqf {
 namespace {
@@ -84,6 +85,8 @@ StatusOr<InProcessResult> RunInProcess(const config::RunConfig& config, const In
   auto created = LearnerEngine::Create(config, engine_options);
   if (!created.ok()) return created.status();
   std::unique_ptr<LearnerEngine> engine = std::move(created).value();
+  // A run directory names its run, as rqf-learner's do (rqf-report reads it).
+  RQF_RETURN_IF_ERROR(WriteRunId(result.run_dir, engine_options.run_id));
 
   InProcessSink sink(engine.get());
   std::shared_ptr<const AntModel> model;
