@@ -10,7 +10,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 from seed_statistics import mean_ci95  # noqa: E402
 
-COLORS = {"IQF": "tab:blue", "RQF": "tab:red"}
+COLORS = {"IQF": "tab:blue", "RQF": "tab:red", "SUM": "tab:green", "RQF_C0": "tab:orange"}
 
 
 def color(algorithm, index):

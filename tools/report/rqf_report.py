@@ -1,14 +1,17 @@
 #!/usr/bin/python3
 """rqf-report: from run directories to the paper's Fig. 2, Fig. 3 and Table I.
 
-  rqf-report --runs DIR [DIR ...] [--out DIR]
+  rqf-report --runs [LABEL=]DIR [[LABEL=]DIR ...] [--out DIR]
 
-Runs are grouped by algorithm (learner.algorithm of each run's config.textproto) and, within one, by seed
-(run.seed). Writes into --out (default: the current directory): fig2.png + fig2.csv, fig3.png,
-table1.md + table1.csv + table1.png, learner.png + learner.csv (the learners' diagnostics: mean Q,
-|TD error|, loss, maximisation gap, c_j and greedy-action statistics against updates, and where a run
-diverged), and notes.txt (missing data: unfinished runs, fewer seeds than the paper's three, absent final
-tests; learner hyperparameters other than the paper's -- also repeated in table1.md and on stdout).
+Runs are grouped by label and, within one, by seed (run.seed). A run's label is the LABEL given with it, else
+the grid name of an rqf-experiment run directory (<name>-seed<N>, e.g. rqf_c0-seed2 -> RQF_C0) where that
+name is not its algorithm's, else its algorithm (learner.algorithm of its config.textproto). Writes into --out
+(default: the current directory): fig2.png + fig2.csv, fig3.png, table1.md + table1.csv + table1.png,
+recovery.md + recovery.csv (the episodes each run took to regain its pre-malfunction reward, recovery.py),
+learner.png + learner.csv (the learners' diagnostics: mean Q, |TD error|, loss, maximisation gap, c_j and
+greedy-action statistics against updates, and where a run diverged), and notes.txt (missing data: unfinished
+runs, fewer seeds than the paper's three, absent final tests; learner hyperparameters and stabilisers other
+than the paper's -- also repeated in table1.md and on stdout).
 
 Exit codes: 0 written; 2 bad input (a directory that is not a run directory, two runs of the same
 algorithm and seed, no runs); 1 anything else.
@@ -23,18 +26,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from paper_settings import paper_setting_notes  # noqa: E402
 from paper_table import PAPER_RUNS, PAPER_TEST_EPISODES  # noqa: E402
 from run_data import RunData, RunDirError  # noqa: E402
-
-
-def group_runs(runs):
-    """algorithm -> [RunData], IQF before RQF (the paper's order), others after; duplicates are an error."""
-    groups = {}
-    for run in runs:
-        same = [r for r in groups.get(run.algorithm, []) if r.seed == run.seed]
-        if same:
-            raise RunDirError(f"{run.run_dir} and {same[0].run_dir} are both {run.algorithm} seed {run.seed}")
-        groups.setdefault(run.algorithm, []).append(run)
-    order = sorted(groups, key=lambda a: ({"IQF": 0, "RQF": 1}.get(a, 2), a))
-    return {a: sorted(groups[a], key=lambda r: r.seed) for a in order}
+from run_groups import group_runs, run_label  # noqa: E402
 
 
 def missing_data_notes(groups):
@@ -68,14 +60,21 @@ def missing_data_notes(groups):
 
 def main(argv=None):
     parser = argparse.ArgumentParser(prog="rqf-report", description=__doc__.split("\n\n")[0])
-    parser.add_argument("--runs", nargs="+", required=True, metavar="DIR", help="run directories")
+    parser.add_argument("--runs", nargs="+", required=True, metavar="[LABEL=]DIR", help="run directories")
     parser.add_argument("--out", default=".", metavar="DIR", help="output directory (created if absent)")
     try:
         args = parser.parse_args(argv)
     except SystemExit as e:
         return 0 if e.code == 0 else 2
     try:
-        runs = [RunData(d) for d in args.runs]
+        runs = []
+        for value in args.runs:
+            label, sep, path = value.partition("=")
+            if not sep or os.path.isdir(value):
+                label, path = None, value
+            run = RunData(path)
+            run.label = run_label(run, label)
+            runs.append(run)
         groups = group_runs(runs)
     except RunDirError as e:
         print(f"rqf-report: {e}", file=sys.stderr)
@@ -84,6 +83,7 @@ def main(argv=None):
     # Imported here so that bad input is reported without waiting for matplotlib.
     from figures import write_fig2, write_fig3
     from learner_curves import LearnerCsvError, LearnerCurve, write_learner_curves
+    from recovery import write_recovery
     from table1 import write_table1
 
     os.makedirs(args.out, exist_ok=True)
@@ -94,11 +94,12 @@ def main(argv=None):
     fig3_notes = []
     write_fig3(groups, out("fig3.png"), fig3_notes)
     write_table1(groups, out("table1.md"), out("table1.csv"), out("table1.png"), notes)
+    recovery_lines = write_recovery(groups, out("recovery.md"), out("recovery.csv"))
     curves = []
-    for runs_ in groups.values():
+    for label, runs_ in groups.items():
         for run in runs_:
             try:
-                curves.append(LearnerCurve(run.name, os.path.join(run.run_dir, "learner.csv")))
+                curves.append(LearnerCurve(f"{label}-seed{run.seed}", os.path.join(run.run_dir, "learner.csv")))
             except LearnerCsvError as e:
                 notes.append(f"{run.name}: no learner diagnostics in learner.png ({e})")
     if curves:
@@ -109,7 +110,9 @@ def main(argv=None):
         print(f"rqf-report: {algorithm}: seeds {[r.seed for r in runs_]}")
     for n in notes:
         print(f"rqf-report: missing data: {n}")
-    print(f"rqf-report: wrote fig2.png fig2.csv fig3.png table1.md table1.csv table1.png "
+    for line in recovery_lines[2:-2]:
+        print(f"rqf-report: recovery: {line}")
+    print(f"rqf-report: wrote fig2.png fig2.csv fig3.png table1.md table1.csv table1.png recovery.md recovery.csv "
           f"{'learner.png learner.csv ' if curves else ''}notes.txt to "
           f"{os.path.abspath(args.out)}")
     return 0

@@ -102,7 +102,8 @@ class RunData:
 
     @property
     def name(self):
-        return f"{self.algorithm}-seed{self.seed}"
+        """<label>-seed<N>; the label is the report's group (rqf_report.run_label), else the algorithm."""
+        return f"{getattr(self, 'label', None) or self.algorithm}-seed{self.seed}"
 
     def periodic_rounds(self):
         return [r for r in self.rounds if not r.final_test]

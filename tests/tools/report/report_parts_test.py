@@ -1,6 +1,6 @@
 #!/usr/bin/python3
-"""The report's parts that need no run: the text-format reader, the Student t interval and the learner
-diagnostics."""
+"""The report's parts that need no run: the text-format reader, the Student t interval, the learner
+diagnostics, the departures from the paper's settings, the recovery time and the grouping of runs."""
 
 import csv
 import os
@@ -14,6 +14,8 @@ sys.path.insert(0, os.environ.get("RQF_REPORT_DIR", os.path.join(os.path.dirname
 
 import learner_curves  # noqa: E402
 import paper_settings  # noqa: E402
+import recovery  # noqa: E402
+import run_groups  # noqa: E402
 import seed_statistics  # noqa: E402
 import textproto  # noqa: E402
 
@@ -82,6 +84,98 @@ class PaperSettingNotesTest(unittest.TestCase):
         self.assertEqual(paper_settings.paper_setting_notes("RQF", runs),
                          ["RQF: learner.gamma = 0.95 in every run (the paper's: 0.99)",
                           "RQF-seed1: learner.tau = 0.05 (the paper's: 0.01)"])
+
+
+class DeparturesTest(unittest.TestCase):
+    def test_the_paper_config_departs_in_nothing(self):
+        self.assertEqual(paper_settings.departures(textproto.parse("learner { loss: SQUARED target: MAX }")), [])
+
+    def test_each_stabiliser_is_named_with_its_qualifying_field(self):
+        config = textproto.parse("learner { loss: HUBER target: TOP_FRACTION_MEAN top_fraction: 0.05 "
+                                 "max_gradient_norm: 10 gamma: 0.95 } "
+                                 "exploration { epsilon_schedule: INVERSE_POWER }")
+        self.assertEqual(paper_settings.departures(config),
+                         ["learner.gamma = 0.95", "learner.loss = HUBER (huber_delta 1.0)",
+                          "learner.target = TOP_FRACTION_MEAN (top_fraction 0.05)", "learner.max_gradient_norm = 10",
+                          "exploration.epsilon_schedule = INVERSE_POWER (inverse_power 5)"])
+
+    def test_the_notes_say_when_a_group_is_not_the_papers_method(self):
+        runs = [FakeRun("RQF-seed1", "learner { loss: HUBER }"), FakeRun("RQF-seed2", "learner { loss: HUBER }")]
+        self.assertEqual(paper_settings.paper_setting_notes("RQF", runs),
+                         ["RQF: not the paper's method in every run: learner.loss = HUBER (huber_delta 1.0)"])
+
+
+class FakeRound:
+    def __init__(self, episode, mean_return):
+        self.round = episode // 100
+        self.global_episode = episode
+        self.mean_return = mean_return
+        self.final_test = False
+
+
+class FakeEvalRun:
+    def __init__(self, seed, malfunction, returns):
+        self.seed = seed
+        self.malfunctions = [malfunction] if malfunction is not None else []
+        self.rounds = [FakeRound(e, r) for e, r in returns]
+
+    def periodic_rounds(self):
+        return self.rounds
+
+
+class RecoveryTest(unittest.TestCase):
+    # Level 100 over episodes 500..900 (the 500 before the malfunction at 1000); threshold 80.
+    BEFORE = [(400, 0.0), (500, 90.0), (600, 100.0), (700, 110.0), (800, 100.0), (900, 100.0)]
+
+    def test_recovery_is_the_first_round_whose_three_round_mean_regains_80_percent(self):
+        run = FakeEvalRun(1, 1000, self.BEFORE + [(1100, 10.0), (1200, 60.0), (1300, 90.0), (1400, 95.0),
+                                                  (1500, 100.0)])
+        rec = recovery.recovery(run)
+        self.assertAlmostEqual(rec.level, 100.0)
+        self.assertAlmostEqual(rec.threshold, 80.0)
+        # Windows: [10] 10, [10, 60] 35, [10, 60, 90] 53.3, [60, 90, 95] 81.7 >= 80 at episode 1400.
+        self.assertEqual(rec.episodes, 400)
+
+    def test_a_negative_level_must_be_regained_within_20_percent_of_its_size(self):
+        run = FakeEvalRun(1, 1000, [(900, -50.0), (1100, -61.0), (1200, -59.0), (1300, -60.0)])
+        rec = recovery.recovery(run)
+        self.assertAlmostEqual(rec.threshold, -60.0)
+        self.assertEqual(rec.episodes, 200)  # windows [-61] -61, [-61, -59] -60 >= -60 at episode 1200
+
+    def test_a_run_that_never_regains_it_is_not_recovered_and_one_without_malfunction_has_no_data(self):
+        self.assertIsNone(recovery.recovery(FakeEvalRun(1, 1000, self.BEFORE + [(1100, 10.0)])).episodes)
+        self.assertIsNone(recovery.recovery(FakeEvalRun(1, None, self.BEFORE)))
+
+    def test_the_table_gives_the_mean_over_recovered_seeds_and_counts_them(self):
+        runs = [FakeEvalRun(1, 1000, self.BEFORE + [(1100, 100.0)]), FakeEvalRun(2, 1000, self.BEFORE + [(1100, 0.0)])]
+        with tempfile.TemporaryDirectory() as tmp:
+            lines = recovery.write_recovery({"RQF": runs}, os.path.join(tmp, "r.md"), os.path.join(tmp, "r.csv"))
+            with open(os.path.join(tmp, "r.csv")) as f:
+                rows = list(csv.DictReader(f))
+        self.assertIn("| RQF | 100 (1 seed, no CI) | 1 of 2 | seed 1: 100, seed 2: not recovered |", lines)
+        self.assertEqual([r["status"] for r in rows], ["recovered", "not recovered"])
+
+
+class FakeRunDir:
+    def __init__(self, run_dir, algorithm, seed):
+        self.run_dir, self.algorithm, self.seed = run_dir, algorithm, seed
+
+
+class RunLabelTest(unittest.TestCase):
+    def test_a_grid_name_other_than_the_algorithm_labels_the_run(self):
+        self.assertEqual(run_groups.run_label(FakeRunDir("/x/rqf_c0-seed2", "RQF", 2)), "RQF_C0")
+        self.assertEqual(run_groups.run_label(FakeRunDir("/x/rqf-seed2", "RQF", 2)), "RQF")
+        self.assertEqual(run_groups.run_label(FakeRunDir("/x/my-run", "SUM", 1)), "SUM")
+        self.assertEqual(run_groups.run_label(FakeRunDir("/x/rqf-seed2", "RQF", 2), "huber"), "huber")
+
+    def test_groups_are_by_label_in_the_papers_order_then_the_control(self):
+        runs = []
+        for d, a, s in (("rqf_c0-seed1", "RQF", 1), ("sum-seed1", "SUM", 1), ("rqf-seed1", "RQF", 1),
+                        ("iqf-seed1", "IQF", 1)):
+            run = FakeRunDir(d, a, s)
+            run.label = run_groups.run_label(run)
+            runs.append(run)
+        self.assertEqual(list(run_groups.group_runs(runs)), ["IQF", "RQF", "SUM", "RQF_C0"])
 
 
 class LearnerCurvesTest(unittest.TestCase):
