@@ -1,0 +1,84 @@
+#!/usr/bin/env bash
+# The screening ablation of RQF's stabilisers (docs/RESULTS.md, "Making RQF learn"): each variant is
+# configs/screen-rqf.textproto with the --set overrides below, run in-process by rqf-train, one at a time with
+# 2 update threads (on 2 cores that beat two runs side by side: ~95 against 2 x 38 updates/s in the pilots),
+# one seed, with OpenBLAS's kernel for the CPU (OPENBLAS_CORETYPE unset, as rqf-experiment does). A variant whose run directory is
+# finished (DIR.done) is skipped, so the script can be run again after an interruption (an unfinished run starts over).
+#
+#   tools/experiment/run-screening.sh [--build build] [--root runs/screen] [--seed 1] [--parallel 1] [VARIANT...]
+#
+# Then: build/tools/report/rqf-ablation-table --run NAME=runs/screen/NAME-seed1 ... --out table.md
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+
+build=build root=runs/screen seed=1 parallel=1
+chosen=()
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --build) build=$2; shift 2 ;;
+    --root) root=$2; shift 2 ;;
+    --seed) seed=$2; shift 2 ;;
+    --parallel) parallel=$2; shift 2 ;;
+    -h|--help) sed -n 2,9p "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -*) echo "run-screening: unknown flag $1" >&2; exit 2 ;;
+    *) chosen+=("$1"); shift ;;
+  esac
+done
+
+# name: the --set overrides (space-separated field=value) that make the variant.
+declare -A variants=(
+  [paper]=""
+  [huber]="learner.loss=HUBER"
+  [double]="learner.target=DOUBLE"
+  [top1pct]="learner.target=TOP_FRACTION_MEAN"
+  [gradclip10]="learner.max_gradient_norm=10"
+  [rewardclip20]="learner.reward_clip=20"
+  [invpow5]="exploration.epsilon_schedule=INVERSE_POWER exploration.inverse_power=5"
+  [invnorm]="network.inverse_norm_scaling=true"
+  [gamma095]="learner.gamma=0.95"
+  [huber_double]="learner.loss=HUBER learner.target=DOUBLE"
+  [huber_top1pct]="learner.loss=HUBER learner.target=TOP_FRACTION_MEAN"
+  [huber_gradclip10]="learner.loss=HUBER learner.max_gradient_norm=10"
+  [huber_double_gradclip10]="learner.loss=HUBER learner.target=DOUBLE learner.max_gradient_norm=10"
+)
+order=(paper huber double top1pct gradclip10 rewardclip20 invpow5 huber_double huber_top1pct huber_gradclip10
+       huber_double_gradclip10 invnorm gamma095)
+[ ${#chosen[@]} -gt 0 ] && order=("${chosen[@]}")
+
+train="$build/tools/train/rqf-train"
+[ -x "$train" ] || { echo "run-screening: $train not built" >&2; exit 2; }
+mkdir -p "$root"
+threads=$(( $(nproc) / parallel )); [ "$threads" -ge 1 ] || threads=1
+unset OPENBLAS_CORETYPE OPENBLAS_L2_SIZE
+
+run_variant() {
+  local name=$1 dir="$root/$1-seed$seed"
+  if [ -f "$dir.done" ]; then
+    echo "run-screening: $name: complete, skipped"
+    return 0
+  fi
+  rm -rf "$dir"
+  local sets=(--set "run.seed=$seed" --set "run.name=$name-seed$seed")
+  for s in ${variants[$name]}; do sets+=(--set "$s"); done
+  echo "run-screening: $name: started ($(date +%H:%M:%S))"
+  local start=$SECONDS
+  # rqf-train's log (with its progress line and ETA) goes to DIR.out; DIR.done marks a finished run.
+  if "$train" --config configs/screen-rqf.textproto "${sets[@]}" --run-dir "$dir" --update-threads "$threads" \
+      > "$dir.out" 2>&1; then
+    touch "$dir.done"
+    echo "run-screening: $name: done in $(( (SECONDS - start) / 60 )) min"
+  else
+    echo "run-screening: $name: FAILED (rc $?), see $dir.out"
+  fi
+}
+
+for name in "${order[@]}"; do
+  [ -n "${variants[$name]+x}" ] || { echo "run-screening: unknown variant $name (${!variants[*]})" >&2; exit 2; }
+done
+running=0
+for name in "${order[@]}"; do
+  run_variant "$name" &
+  running=$((running + 1))
+  if [ "$running" -ge "$parallel" ]; then wait -n || true; running=$((running - 1)); fi
+done
+wait
