@@ -2,7 +2,7 @@
 
 Spec file (optional; `key = value` lines, # comments; the command line's flags win over it):
 
-    schedule = scaled                          # paper | scaled: the configs of IQF and RQF
+    schedule = scaled                          # paper | scaled | stable: the configs of the algorithms
     seeds = 1 2 3
     root = runs/scaled
     parallel = 1
@@ -20,6 +20,11 @@ SCHEDULES = {
     "paper": {"IQF": "configs/paper-iqf.textproto", "RQF": "configs/paper-rqf.textproto"},
     # Scaled so that one run finishes within 30 minutes on the 2-core machine (see the configs' headers).
     "scaled": {"IQF": "configs/scaled-iqf.textproto", "RQF": "configs/scaled-rqf.textproto"},
+    # The scaled schedule with the stabilised learner settings chosen by the screening ablation, the same for
+    # every algorithm (docs/RESULTS.md): IQF, RQF, SUM (VDN, the control without the graph) and RQF with the
+    # broken agent's weight at 0 after the malfunction (RQF_C0).
+    "stable": {"IQF": "configs/stable-iqf.textproto", "RQF": "configs/stable-rqf.textproto",
+               "SUM": "configs/stable-sum.textproto", "RQF_C0": "configs/stable-rqf-c0.textproto"},
 }
 
 _ALGO = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
@@ -88,7 +93,7 @@ def read_spec_file(path):
 
 
 def build_grid(schedule, configs, seeds, sets, root, source_dir):
-    """[RunPlan] of the grid, algorithms in the order IQF, RQF, then others; seeds in the given order."""
+    """[RunPlan] of the grid, algorithms in the order IQF, RQF, SUM, then others; seeds in the given order."""
     if schedule is not None and schedule not in SCHEDULES:
         raise SpecError(f"unknown schedule {schedule!r} (paper or scaled)")
     chosen = {a: os.path.join(source_dir, p) for a, p in SCHEDULES.get(schedule, {}).items()}
@@ -109,7 +114,7 @@ def build_grid(schedule, configs, seeds, sets, root, source_dir):
             raise SpecError(f"--set {s!r}: expected FIELD=VALUE")
         if s.split("=", 1)[0].strip() == "run.seed":
             raise SpecError("--set run.seed: the grid sets the seed of each run")
-    order = sorted(chosen, key=lambda a: ({"IQF": 0, "RQF": 1}.get(a, 2), a))
+    order = sorted(chosen, key=lambda a: ({"IQF": 0, "RQF": 1, "SUM": 2}.get(a, 3), a))
     plans = []
     for algorithm in order:
         for seed in seeds:

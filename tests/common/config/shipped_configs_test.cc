@@ -1,6 +1,8 @@
 // The configs in configs/ load, validate and say what their comments promise.
 #include <filesystem>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -82,6 +84,36 @@ TEST(ShippedConfigsTest, PaperIqfDiffersFromPaperRqfOnlyInAlgorithmAndName) {
   rqf.mutable_learner()->set_algorithm(config::LearnerConfig::IQF);
   rqf.mutable_run()->set_name(iqf.run().name());
   EXPECT_EQ(rqf.SerializeAsString(), iqf.SerializeAsString());
+}
+
+// The stable configs are the scaled ones with the chosen stabiliser, one learner for all four (a fair
+// comparison): each differs from its scaled config only in the loss, its name and transport, SUM in its
+// algorithm, and RQF_C0 in the graph after the malfunction, whose edges into the broken agent 0 are gone.
+TEST(ShippedConfigsTest, StableConfigsAreTheScaledOnesWithOneLearnerForAll) {
+  const config::LearnerConfig rqf_learner = MustLoad("stable-rqf.textproto").learner();
+  EXPECT_EQ(rqf_learner.loss(), config::LearnerConfig::HUBER);
+  for (const auto& [stable_name, scaled_name] :
+       std::vector<std::pair<std::string, std::string>>{{"stable-rqf", "scaled-rqf"},
+                                                        {"stable-iqf", "scaled-iqf"},
+                                                        {"stable-sum", "scaled-rqf"},
+                                                        {"stable-rqf-c0", "scaled-rqf"}}) {
+    config::RunConfig stable = MustLoad(stable_name + ".textproto");
+    config::RunConfig scaled = MustLoad(scaled_name + ".textproto");
+    config::LearnerConfig learner = stable.learner();
+    learner.set_algorithm(rqf_learner.algorithm());
+    EXPECT_EQ(learner.SerializeAsString(), rqf_learner.SerializeAsString()) << stable_name;
+    if (stable_name == "stable-sum") EXPECT_EQ(stable.learner().algorithm(), config::LearnerConfig::SUM);
+    if (stable_name == "stable-rqf-c0") {
+      const config::GraphConfig& after = stable.schedule().event(0).graph();
+      EXPECT_EQ(after.edge_size(), 12);
+      for (const config::GraphEdge& e : after.edge()) EXPECT_NE(e.j(), 0) << "an edge into the broken agent";
+      stable.mutable_schedule()->mutable_event(0)->mutable_graph()->CopyFrom(scaled.schedule().event(0).graph());
+    }
+    *stable.mutable_learner() = scaled.learner();
+    *stable.mutable_run() = scaled.run();
+    *stable.mutable_transport() = scaled.transport();
+    EXPECT_EQ(stable.SerializeAsString(), scaled.SerializeAsString()) << stable_name;
+  }
 }
 
 TEST(ShippedConfigsTest, SmokeIsSmallWithTheMalfunctionAndGraphSwitchMidway) {

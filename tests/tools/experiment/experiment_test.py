@@ -162,6 +162,18 @@ class ExperimentTest(unittest.TestCase):
             self.assertRegex(config, r"configs/scaled-(iqf|rqf)\.textproto$")
         self.assertFalse(os.path.exists(os.path.join(self.tmp, "runs")), "a dry run starts nothing")
 
+    def test_the_stable_schedule_is_iqf_rqf_sum_and_rqf_c0_with_their_stable_configs(self):
+        result = subprocess.run([EXPERIMENT, "--schedule", "stable", "--seeds", "1", "2", "--root",
+                                 os.path.join(self.tmp, "stable"), "--dry-run", "--launch-bin", LAUNCH],
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, timeout=30)
+        self.assertEqual(result.returncode, 0, result.stderr)
+        commands = [line.split() for line in result.stdout.splitlines() if line.startswith(LAUNCH)]
+        dirs = [os.path.basename(c[c.index("--run-dir") + 1]) for c in commands]
+        self.assertEqual(dirs, [f"{a}-seed{s}" for a in ("iqf", "rqf", "sum", "rqf_c0") for s in (1, 2)])
+        configs = [os.path.basename(c[c.index("--config") + 1]) for c in commands]
+        self.assertEqual(configs[::2], ["stable-iqf.textproto", "stable-rqf.textproto", "stable-sum.textproto",
+                                        "stable-rqf-c0.textproto"])
+
 
 if __name__ == "__main__":
     unittest.main(verbosity=2)
