@@ -40,9 +40,13 @@ declare -A variants=(
   [huber_top1pct]="learner.loss=HUBER learner.target=TOP_FRACTION_MEAN"
   [huber_gradclip10]="learner.loss=HUBER learner.max_gradient_norm=10"
   [huber_double_gradclip10]="learner.loss=HUBER learner.target=DOUBLE learner.max_gradient_norm=10"
+  [twinmin]="learner.target=TWIN_MIN"
+  [huber_twinmin]="learner.loss=HUBER learner.target=TWIN_MIN"
+  [iqf]="learner.algorithm=IQF"          # the reference: IQF in the same screening conditions
+  [iqf_huber]="learner.algorithm=IQF learner.loss=HUBER"
 )
-order=(paper huber double top1pct gradclip10 rewardclip20 invpow5 huber_double huber_top1pct huber_gradclip10
-       huber_double_gradclip10 invnorm gamma095)
+order=(paper huber double top1pct gradclip10 rewardclip20 invpow5 twinmin invnorm gamma095 huber_double huber_top1pct
+       huber_gradclip10 huber_double_gradclip10 huber_twinmin iqf iqf_huber)
 [ ${#chosen[@]} -gt 0 ] && order=("${chosen[@]}")
 
 train="$build/tools/train/rqf-train"
