@@ -64,3 +64,5 @@ foreach(dir ${RQF_PARTS})
     add_subdirectory(${dir})
   endif()
 endforeach()
+
+include(${PROJECT_SOURCE_DIR}/cmake/RqfInstall.cmake)

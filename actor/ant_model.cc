@@ -8,8 +8,10 @@
 #include <filesystem>
 #include <fstream>
 #include <stdexcept>
+#include <system_error>
 
 #include "actor/mujoco_handlers.h"
+#include "common/process/executable_dir.h"
 
 #ifndef RQF_ASSET_DIR
 #error "RQF_ASSET_DIR (the source tree's actor/assets) must be defined by the build"
@@ -43,8 +45,15 @@ int MotorOf(const mjModel* m, const std::string& name, int joint) {
 std::string ResolveAntModelPath(const std::string& explicit_path) {
   if (!explicit_path.empty()) return explicit_path;
   const char* env_dir = std::getenv(kAssetDirEnvVar);
-  std::filesystem::path dir = (env_dir != nullptr && env_dir[0] != '\0') ? env_dir : RQF_ASSET_DIR;
-  return (dir / kAntModelFile).string();
+  if (env_dir != nullptr && env_dir[0] != '\0') return (std::filesystem::path(env_dir) / kAntModelFile).string();
+  // An installed binary (cmake --install) reads the model installed with it, <prefix>/share/rqf/assets; a
+  // binary in the build tree the source tree's.
+  const std::filesystem::path installed = ExecutableDirectory() / ".." / "share" / "rqf" / "assets" / kAntModelFile;
+  std::error_code error;
+  if (!ExecutableDirectory().empty() && std::filesystem::is_regular_file(installed, error)) {
+    return installed.lexically_normal().string();
+  }
+  return (std::filesystem::path(RQF_ASSET_DIR) / kAntModelFile).string();
 }
 
 std::shared_ptr<const AntModel> AntModel::Load(const std::string& path) {

@@ -21,6 +21,7 @@
 
 #include "common/config/config_flags.h"
 #include "common/config/config_loader.h"
+#include "common/process/executable_dir.h"
 #include "common/process/json_line.h"
 #include "common/process/logging.h"
 #include "common/process/stop_signal.h"
@@ -46,8 +47,10 @@ struct Flags {
   rqf::transport::ParticipantOptions dds;
   std::string run_dir;
   bool resume = false;
-  std::string learner_binary = RQF_LEARNER_BINARY;
-  std::string actor_binary = RQF_ACTOR_BINARY;
+  // An installed rqf-launch starts the rqf-learner and rqf-actor installed beside it; in the build tree, the
+  // ones this build made.
+  std::string learner_binary = rqf::BesideExecutableOr("rqf-learner", RQF_LEARNER_BINARY);
+  std::string actor_binary = rqf::BesideExecutableOr("rqf-actor", RQF_ACTOR_BINARY);
   std::string log_level = "info";
   int max_restarts = 5;
   int max_learner_restarts = 3;
