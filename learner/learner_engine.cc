@@ -121,6 +121,12 @@ StatusOr<std::unique_ptr<LearnerEngine>> LearnerEngine::Create(const config::Run
         "learner: replay_capacity, batch_size, env_steps_per_update and "
         "publish_every_updates must be >= 1 (is the config resolved?)");
   }
+  // The update's options against the basis (the config validator checks the same fields with file:line; this
+  // guards a config built in code): a bad combination is an error here, not an abort inside an update.
+  if (const std::string error = UpdateFromConfig(config).Validate(SpecFromConfig(config, options.shape).basis);
+      !error.empty()) {
+    return InvalidArgumentError("learner: " + error);
+  }
   auto schedule = ExperimentSchedule::Create(config, options.shape.num_agents);
   if (!schedule.ok()) return schedule.status();
   std::unique_ptr<LearnerEngine> engine(

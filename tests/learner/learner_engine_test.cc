@@ -595,5 +595,18 @@ TEST(LearnerEngineTest, RejectsBadOptions) {
   EXPECT_EQ(LearnerEngine::Create(SmallConfig(), options).status().code(), StatusCode::kInvalidArgument);
 }
 
+TEST(LearnerEngineTest, RefusesAnUpdateRuleItCannotRunInsteadOfAbortingInAnUpdate) {
+  // A config built in code, past the file validator: the top-fraction target with the exact maximiser.
+  config::RunConfig config = SmallConfig();
+  config.mutable_learner()->set_target(config::LearnerConfig::TOP_FRACTION_MEAN);
+  config.mutable_action_maximizer()->mutable_exact_quadratic();
+  LearnerEngineOptions options;
+  options.run_id = kRunId;
+  const auto engine = LearnerEngine::Create(config, options);
+  EXPECT_EQ(engine.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(engine.status().message().find("top_fraction_mean needs the random-search maximizer"), std::string::npos)
+      << engine.status().message();
+}
+
 }  // namespace
 }  // namespace rqf
