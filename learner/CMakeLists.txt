@@ -26,6 +26,7 @@ add_library(rqf_learner_engine STATIC
   learner_checkpoint.cc
   learner_engine.cc
   learner_metrics.cc
+  malfunction_detector.cc
   log_throttle.cc
   replay_snapshot.cc
   round_statistics.cc

@@ -1,0 +1,125 @@
+#include "learner/malfunction_detector.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace rqf {
+
+void MalfunctionDetector::Average::Add(double value, double span) {
+  const double alpha = 1.0 / std::max(1.0, span);
+  sum = (1 - alpha) * sum + alpha * value;
+  weight = (1 - alpha) * weight + alpha;
+}
+
+MalfunctionDetector::JointModel::JointModel() {
+  for (int i = 0; i < 3; ++i) covariance[i][i] = 100.0;
+}
+
+MalfunctionDetector::MalfunctionDetector(MalfunctionDetectorOptions options)
+    : options_(options), agents_(std::max(0, options.num_agents)) {}
+
+void MalfunctionDetector::OnTransition(const std::vector<JointTransition>& joints) {
+  const int n = std::min<int>(int(joints.size()), int(agents_.size()));
+  const double lambda = options_.forgetting;
+  for (int j = 0; j < n; ++j) {
+    for (int k = 0; k < 2; ++k) {
+      JointModel& m = agents_[j][k];
+      const std::array<double, 3> x = {joints[j].action[k], joints[j].velocity[k], 1.0};
+      const double y = joints[j].next_velocity[k] - joints[j].velocity[k];  // Δv
+      double prediction = 0;
+      for (int i = 0; i < 3; ++i) prediction += m.theta[i] * x[i];
+      const double error = y - prediction;  // a priori: before the model sees this sample
+      if (m.samples > 0) {  // the first sample's error only measures the zero initial model
+        m.fast_error.Add(error * error, options_.fast_samples);
+        m.slow_error.Add(error * error, options_.slow_samples);
+      }
+      const double activity = std::abs(joints[j].velocity[k]);
+      m.fast_activity.Add(activity, options_.fast_samples);
+      m.slow_activity.Add(activity, options_.slow_samples);
+      // RLS: k = P x / (lambda + x' P x); theta += k e; P = (P - k x' P) / lambda.
+      std::array<double, 3> px{};
+      for (int r = 0; r < 3; ++r) {
+        for (int c = 0; c < 3; ++c) px[r] += m.covariance[r][c] * x[c];
+      }
+      double denominator = lambda;
+      for (int i = 0; i < 3; ++i) denominator += x[i] * px[i];
+      std::array<double, 3> gain{};
+      for (int i = 0; i < 3; ++i) gain[i] = px[i] / denominator;
+      for (int i = 0; i < 3; ++i) m.theta[i] += gain[i] * error;
+      for (int r = 0; r < 3; ++r) {
+        for (int c = 0; c < 3; ++c) m.covariance[r][c] = (m.covariance[r][c] - gain[r] * px[c]) / lambda;
+      }
+      ++m.samples;
+    }
+  }
+}
+
+double MalfunctionDetector::AgentEvidence(int agent) const {
+  constexpr double kFloor = 1e-9;  // keeps ratios finite for a joint that never moved or never erred
+  double evidence = 0;
+  for (const JointModel& m : agents_[agent]) {
+    if (m.samples < 2) continue;
+    const double error_ratio = (m.fast_error.value() + kFloor) / (m.slow_error.value() + kFloor);
+    const double activity_ratio = (m.slow_activity.value() + kFloor) / (m.fast_activity.value() + kFloor);
+    evidence = std::max({evidence, error_ratio, activity_ratio});
+  }
+  return evidence;
+}
+
+std::vector<double> MalfunctionDetector::evidence() const {
+  std::vector<double> values(agents_.size());
+  for (int j = 0; j < int(agents_.size()); ++j) values[j] = AgentEvidence(j);
+  return values;
+}
+
+std::optional<Detection> MalfunctionDetector::OnEpisode(int64_t episode, double team_return) {
+  ++episodes_;
+  // The CUSUM against the level before this episode, then the level moves.
+  const double mean = return_mean_.value();
+  const double variance = std::max(0.0, return_square_.value() - mean * mean);
+  const double sd = std::sqrt(variance) + 1e-6;
+  if (episodes_ > 1) {
+    const double z = (team_return - mean) / sd;
+    cusum_ = std::max(0.0, cusum_ - z - options_.drift);
+  }
+  return_mean_.Add(team_return, options_.baseline_episodes);
+  return_square_.Add(team_return * team_return, options_.baseline_episodes);
+
+  const bool armed = episodes_ >= options_.warmup_episodes && episode >= armed_from_episode_;
+  if (!alarm_episode_ && armed && cusum_ > options_.threshold) {
+    alarm_episode_ = episode;
+    alarm_statistic_ = cusum_;
+  }
+  if (!alarm_episode_) return std::nullopt;
+
+  // An alarm: name the agent whose evidence stands out, or wait for it to.
+  const std::vector<double> values = evidence();
+  int best = -1;
+  double best_value = 0, second = 0;
+  for (int j = 0; j < int(values.size()); ++j) {
+    if (values[j] > best_value) {
+      second = best_value;
+      best_value = values[j];
+      best = j;
+    } else {
+      second = std::max(second, values[j]);
+    }
+  }
+  if (best >= 0 && best_value >= options_.min_evidence && best_value >= options_.min_margin * std::max(second, 1.0)) {
+    Detection detection{episode, *alarm_episode_, best, alarm_statistic_, best_value, second};
+    detections_.push_back(detection);
+    alarm_episode_.reset();
+    cusum_ = 0;
+    armed_from_episode_ = episode + options_.rearm_episodes;
+    return detection;
+  }
+  if (episode - *alarm_episode_ >= options_.identify_within_episodes) {
+    // The return fell but no leg's behaviour changed: not a malfunction of a leg (or not one this can see).
+    alarm_episode_.reset();
+    cusum_ = 0;
+    ++alarms_given_up_;
+  }
+  return std::nullopt;
+}
+
+}  // namespace rqf

@@ -1,0 +1,116 @@
+// MalfunctionDetector: finds, from the data the learner already has, that a leg broke and which one, without
+// being told by the schedule (issue: "Detect the malfunction and the broken leg from the data").
+//
+// When — a one-sided CUSUM (Page's test) on the training episodes' team return against its own recent level:
+//   z_t   = (x_t - m_{t-1}) / s_{t-1}      x_t the return of episode t; m, s an exponentially weighted mean and
+//                                          standard deviation of the returns (span `baseline_episodes`)
+//   g_t   = max(0, g_{t-1} - z_t - drift)  grows only while returns fall below their level by more than `drift`
+//                                          standard deviations; a rising learning curve (z > 0) keeps it at 0
+//   alarm when g_t > threshold, once `warmup_episodes` have been seen. The level m adapts, so a slow change
+//   (the ε decay, learning) is absorbed; a drop of several standard deviations that lasts is not.
+//
+// Who — per agent j and joint k (hip, ankle), a model of how the joint responds to its action, fitted online
+// on the replayed transitions: Δv = v'_k - v_k ≈ θ · [a_k, v_k, 1] (recursive least squares with forgetting).
+// Two exponentially weighted averages of each quantity, fast (span `fast_samples`) and slow (`slow_samples`):
+//   response error   e = Δv - θ · [a_k, v_k, 1] before the update; its mean square rises when the motion no
+//                    longer follows the action (inverted: the opposite sign; noisy: added variance)
+//   joint activity   |v_k|; it falls when the leg stops being driven (zero_action: whatever the recorded
+//                    action says) or is held (locked_joint)
+// The agent's evidence is the larger of fast/slow error ratio and slow/fast activity ratio over its joints. At an
+// alarm the agent with the largest evidence is named if it is at least `min_evidence` and `min_margin` times the
+// second largest; otherwise the detector waits (up to `identify_within_episodes`) for the evidence to separate.
+// Nothing here relies on the recorded action being zero.
+//
+// Pure: no DDS, no files; feed it episodes and transitions in the learner's order. Not thread-safe.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <vector>
+
+namespace rqf {
+
+struct MalfunctionDetectorOptions {
+  int num_agents = 4;
+  // When.
+  double baseline_episodes = 200;   // span of the return's mean and standard deviation (episodes)
+  double drift = 0.5;               // standard deviations per episode a fall must exceed to count
+  double threshold = 12;            // the CUSUM statistic at which the alarm sounds (standard deviations)
+  int64_t warmup_episodes = 300;    // no alarm before this many episodes (the level must exist first)
+  // Who.
+  double fast_samples = 2000;       // span of the fast averages (transitions)
+  double slow_samples = 50000;      // span of the slow averages (transitions)
+  double forgetting = 0.9999;       // RLS forgetting factor per transition
+  double min_evidence = 2.0;        // the named agent's evidence must reach this
+  double min_margin = 1.5;          // ... and be this many times the runner-up's
+  int64_t identify_within_episodes = 200;  // after an alarm, how long to wait for the evidence
+  // After a detection the detector re-arms (a second malfunction is a second detection) after this many episodes.
+  int64_t rearm_episodes = 1000;
+};
+
+struct Detection {
+  int64_t episode = 0;        // the training episode at which the agent was named
+  int64_t alarm_episode = 0;  // the episode at which the return's alarm sounded
+  int agent = -1;             // the agent named
+  double statistic = 0;       // the CUSUM statistic at the alarm (standard deviations)
+  double evidence = 0;        // the named agent's evidence
+  double runner_up = 0;       // the next agent's
+};
+
+// One agent's two joints at one transition: the joints' angular velocities before and after, and the actions.
+struct JointTransition {
+  std::array<double, 2> velocity{};       // v_k (rad/s), hip then ankle (obs_index::kHipVelocity, kAnkleVelocity)
+  std::array<double, 2> next_velocity{};  // v'_k
+  std::array<double, 2> action{};         // a_k, as recorded in replay
+};
+
+class MalfunctionDetector {
+ public:
+  explicit MalfunctionDetector(MalfunctionDetectorOptions options);
+
+  const MalfunctionDetectorOptions& options() const { return options_; }
+
+  // One transition of every agent (joints[j] is agent j's), in replay order.
+  void OnTransition(const std::vector<JointTransition>& joints);
+  // One finished training episode's team return. Returns the detection when an agent is named at this episode.
+  std::optional<Detection> OnEpisode(int64_t episode, double team_return);
+
+  double statistic() const { return cusum_; }                // the CUSUM statistic now
+  std::vector<double> evidence() const;                      // per agent, now
+  bool alarmed() const { return alarm_episode_.has_value(); }  // an alarm waits for an agent
+  const std::vector<Detection>& detections() const { return detections_; }
+  // Alarms after which no agent stood out within identify_within_episodes.
+  int64_t alarms_given_up() const { return alarms_given_up_; }
+
+ private:
+  // Exponentially weighted mean with a bias correction for the first samples.
+  struct Average {
+    double weight = 0, sum = 0;
+    void Add(double value, double span);
+    double value() const { return weight > 0 ? sum / weight : 0; }
+  };
+  // Recursive least squares of Δv on [a, v, 1] for one joint.
+  struct JointModel {
+    std::array<double, 3> theta{};
+    std::array<std::array<double, 3>, 3> covariance{};  // P, starts at 100 I
+    Average fast_error, slow_error, fast_activity, slow_activity;
+    int64_t samples = 0;
+    JointModel();
+  };
+
+  double AgentEvidence(int agent) const;
+
+  MalfunctionDetectorOptions options_;
+  std::vector<std::array<JointModel, 2>> agents_;
+  Average return_mean_, return_square_;
+  int64_t episodes_ = 0;
+  double cusum_ = 0;
+  std::optional<int64_t> alarm_episode_;
+  double alarm_statistic_ = 0;
+  int64_t armed_from_episode_ = 0;
+  std::vector<Detection> detections_;
+  int64_t alarms_given_up_ = 0;
+};
+
+}  // namespace rqf
