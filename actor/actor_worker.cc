@@ -24,18 +24,6 @@ QFunctionalSpec SpecFromConfig(const config::RunConfig& config) {
   return QFunctionalSpecFromConfig(config, kObsDim, kActionDim);
 }
 
-AntEnvConfig EnvFromConfig(const config::RunConfig& config, uint64_t seed) {
-  AntEnvConfig env;
-  env.ctrl_cost_weight = config.env().ctrl_cost_weight();
-  env.stable_reward = config.env().stable_reward();
-  env.flip_penalty = -config.env().flip_penalty();  // the config gives its size, the env its sign
-  env.max_episode_steps = config.env().episode_steps();
-  env.frame_skip = config.env().frame_skip();
-  env.reset_noise_scale = config.env().reset_noise();
-  env.seed = seed;
-  return env;
-}
-
 // The wire's malfunction (control.idl) as the env's; nullopt for an unknown mode or bad sigma.
 std::optional<MalfunctionSpec> FromWire(const Malfunction& wire) {
   switch (wire.mode()) {
@@ -113,7 +101,7 @@ StatusOr<std::unique_ptr<ActorWorker>> ActorWorker::Create(const config::RunConf
   try {
     if (!model) model = AntModel::Load(config.env().asset_dir());
     const uint64_t env_seed = run_rng.Derive(kEnvStreamBase + options.actor_id).Next();
-    envs = std::make_unique<VectorEnv>(model, EnvFromConfig(config, env_seed), num_envs);
+    envs = std::make_unique<VectorEnv>(model, AntEnvConfigFromRunConfig(config, env_seed), num_envs);
   } catch (const std::exception& e) {
     return InvalidArgumentError(std::string("actor: the Ant environment: ") + e.what());
   }
@@ -611,6 +599,18 @@ TickOutcome ActorWorker::TickEval() {
   StepEnvs(step, /*greedy=*/true, pinned);
   FlushOutbox();
   return TickOutcome::kStepped;
+}
+
+AntEnvConfig AntEnvConfigFromRunConfig(const config::RunConfig& config, uint64_t seed) {
+  AntEnvConfig env;
+  env.ctrl_cost_weight = config.env().ctrl_cost_weight();
+  env.stable_reward = config.env().stable_reward();
+  env.flip_penalty = -config.env().flip_penalty();  // the config gives its size, the env its sign
+  env.max_episode_steps = config.env().episode_steps();
+  env.frame_skip = config.env().frame_skip();
+  env.reset_noise_scale = config.env().reset_noise();
+  env.seed = seed;
+  return env;
 }
 
 }  // namespace rqf

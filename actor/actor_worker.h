@@ -59,6 +59,7 @@
 #include "actor/acting_policy.h"
 #include "actor/actor_episode.h"
 #include "actor/actor_sink.h"
+#include "actor/ant_env.h"
 #include "actor/ant_layout.h"
 #include "actor/malfunction.h"
 #include "common/rng.h"
@@ -229,5 +230,9 @@ class ActorWorker {
   Matrix<float> observations_;  // (obs_dim x num_agents K), column k * num_agents + j
   Matrix<float> actions_;       // (action_dim x num_agents K), same layout
 };
+
+// The environment of a run config (reward weights, episode length, frame skip, reset noise) with `seed`: what
+// every actor steps, and what tools that act outside a run (rqf-detect-eval) must step too.
+AntEnvConfig AntEnvConfigFromRunConfig(const config::RunConfig& config, uint64_t seed);
 
 }  // namespace rqf
