@@ -20,7 +20,6 @@ MalfunctionDetector::MalfunctionDetector(MalfunctionDetectorOptions options)
 
 void MalfunctionDetector::OnTransition(const std::vector<JointTransition>& joints) {
   const int n = std::min<int>(int(joints.size()), int(agents_.size()));
-  const double lambda = options_.forgetting;
   for (int j = 0; j < n; ++j) {
     for (int k = 0; k < 2; ++k) {
       JointModel& m = agents_[j][k];
@@ -36,19 +35,20 @@ void MalfunctionDetector::OnTransition(const std::vector<JointTransition>& joint
       const double activity = std::abs(joints[j].velocity[k]);
       m.fast_activity.Add(activity, options_.fast_samples);
       m.slow_activity.Add(activity, options_.slow_samples);
-      // RLS: k = P x / (lambda + x' P x); theta += k e; P = (P - k x' P) / lambda.
+      // RLS: k = P x / (1 + x' P x); theta += k e; P = P - k x' P.
       std::array<double, 3> px{};
       for (int r = 0; r < 3; ++r) {
         for (int c = 0; c < 3; ++c) px[r] += m.covariance[r][c] * x[c];
       }
-      double denominator = lambda;
+      double denominator = 1.0;
       for (int i = 0; i < 3; ++i) denominator += x[i] * px[i];
       std::array<double, 3> gain{};
       for (int i = 0; i < 3; ++i) gain[i] = px[i] / denominator;
       for (int i = 0; i < 3; ++i) m.theta[i] += gain[i] * error;
       for (int r = 0; r < 3; ++r) {
-        for (int c = 0; c < 3; ++c) m.covariance[r][c] = (m.covariance[r][c] - gain[r] * px[c]) / lambda;
+        for (int c = 0; c < 3; ++c) m.covariance[r][c] -= gain[r] * px[c];
       }
+
       ++m.samples;
     }
   }
@@ -85,14 +85,7 @@ std::optional<Detection> MalfunctionDetector::OnEpisode(int64_t episode, double 
   return_mean_.Add(team_return, options_.baseline_episodes);
   return_square_.Add(team_return * team_return, options_.baseline_episodes);
 
-  const bool armed = episodes_ >= options_.warmup_episodes && episode >= armed_from_episode_;
-  if (!alarm_episode_ && armed && cusum_ > options_.threshold) {
-    alarm_episode_ = episode;
-    alarm_statistic_ = cusum_;
-  }
-  if (!alarm_episode_) return std::nullopt;
-
-  // An alarm: name the agent whose evidence stands out, or wait for it to.
+  // The agents' evidence now: the largest, whose it is, and the runner-up.
   const std::vector<double> values = evidence();
   int best = -1;
   double best_value = 0, second = 0;
@@ -105,11 +98,36 @@ std::optional<Detection> MalfunctionDetector::OnEpisode(int64_t episode, double 
       second = std::max(second, values[j]);
     }
   }
-  if (best >= 0 && best_value >= options_.min_evidence && best_value >= options_.min_margin * std::max(second, 1.0)) {
-    Detection detection{episode, *alarm_episode_, best, alarm_statistic_, best_value, second};
+  const bool stands_out = best >= 0 && best_value >= options_.min_margin * std::max(second, 1.0);
+  if (stands_out && best_value >= options_.strong_evidence) {
+    strong_streak_ = best == strong_agent_ ? strong_streak_ + 1 : 1;
+    strong_agent_ = best;
+  } else {
+    strong_streak_ = 0;
+    strong_agent_ = -1;
+  }
+
+  const bool armed = episodes_ >= options_.warmup_episodes && episode >= armed_from_episode_;
+  if (!alarm_episode_ && armed && cusum_ > options_.threshold) {
+    alarm_episode_ = episode;
+    alarm_statistic_ = cusum_;
+    alarm_by_evidence_ = false;
+  }
+  if (!alarm_episode_ && armed && strong_streak_ >= options_.strong_episodes) {
+    alarm_episode_ = episode;
+    alarm_statistic_ = cusum_;
+    alarm_by_evidence_ = true;
+  }
+  if (!alarm_episode_) return std::nullopt;
+
+  // An alarm: name the agent whose evidence stands out, or wait for it to.
+  if (stands_out && best_value >= options_.min_evidence) {
+    Detection detection{episode, *alarm_episode_, best, alarm_statistic_, best_value, second, alarm_by_evidence_};
     detections_.push_back(detection);
     alarm_episode_.reset();
     cusum_ = 0;
+    strong_streak_ = 0;
+    strong_agent_ = -1;
     armed_from_episode_ = episode + options_.rearm_episodes;
     return detection;
   }

@@ -10,7 +10,9 @@
 //   (the ε decay, learning) is absorbed; a drop of several standard deviations that lasts is not.
 //
 // Who — per agent j and joint k (hip, ankle), a model of how the joint responds to its action, fitted online
-// on the replayed transitions: Δv = v'_k - v_k ≈ θ · [a_k, v_k, 1] (recursive least squares with forgetting).
+// on the replayed transitions: Δv = v'_k - v_k ≈ θ · [a_k, v_k, 1] (recursive least squares, no forgetting: the
+// response is physics, which only a malfunction changes, so the model keeps the healthy response and its error
+// stays high after one; with forgetting the covariance blew up once a gait made a and v nearly collinear).
 // Two exponentially weighted averages of each quantity, fast (span `fast_samples`) and slow (`slow_samples`):
 //   response error   e = Δv - θ · [a_k, v_k, 1] before the update; its mean square rises when the motion no
 //                    longer follows the action (inverted: the opposite sign; noisy: added variance)
@@ -19,6 +21,9 @@
 // The agent's evidence is the larger of fast/slow error ratio and slow/fast activity ratio over its joints. At an
 // alarm the agent with the largest evidence is named if it is at least `min_evidence` and `min_margin` times the
 // second largest; otherwise the detector waits (up to `identify_within_episodes`) for the evidence to separate.
+// Strong evidence raises the alarm by itself: one agent's evidence at or above `strong_evidence` (and
+// `min_margin` times the runner-up's) for `strong_episodes` episodes in a row, whatever the return does — a leg
+// can break without the team's return falling much (a weak policy, a leg that mattered little).
 // Nothing here relies on the recorded action being zero.
 //
 // Pure: no DDS, no files; feed it episodes and transitions in the learner's order. Not thread-safe.
@@ -41,21 +46,23 @@ struct MalfunctionDetectorOptions {
   // Who.
   double fast_samples = 2000;       // span of the fast averages (transitions)
   double slow_samples = 50000;      // span of the slow averages (transitions)
-  double forgetting = 0.9999;       // RLS forgetting factor per transition
   double min_evidence = 2.0;        // the named agent's evidence must reach this
   double min_margin = 1.5;          // ... and be this many times the runner-up's
   int64_t identify_within_episodes = 200;  // after an alarm, how long to wait for the evidence
+  double strong_evidence = 4.0;     // evidence that raises the alarm without the return ...
+  int64_t strong_episodes = 5;      // ... when it lasts this many episodes in a row
   // After a detection the detector re-arms (a second malfunction is a second detection) after this many episodes.
   int64_t rearm_episodes = 1000;
 };
 
 struct Detection {
   int64_t episode = 0;        // the training episode at which the agent was named
-  int64_t alarm_episode = 0;  // the episode at which the return's alarm sounded
+  int64_t alarm_episode = 0;  // the episode at which the alarm sounded (by the return or by strong evidence)
   int agent = -1;             // the agent named
   double statistic = 0;       // the CUSUM statistic at the alarm (standard deviations)
   double evidence = 0;        // the named agent's evidence
   double runner_up = 0;       // the next agent's
+  bool by_evidence = false;   // the alarm was raised by the agent's evidence, not by the return
 };
 
 // One agent's two joints at one transition: the joints' angular velocities before and after, and the actions.
@@ -108,6 +115,9 @@ class MalfunctionDetector {
   double cusum_ = 0;
   std::optional<int64_t> alarm_episode_;
   double alarm_statistic_ = 0;
+  bool alarm_by_evidence_ = false;
+  int strong_agent_ = -1;       // the agent whose evidence has been strong ...
+  int64_t strong_streak_ = 0;   // ... for this many episodes in a row
   int64_t armed_from_episode_ = 0;
   std::vector<Detection> detections_;
   int64_t alarms_given_up_ = 0;

@@ -124,6 +124,7 @@ TEST(MalfunctionDetectorTest, NoAlarmBeforeTheWarmUpAndNoneAboveTheThreshold) {
   stream.episodes = 2400;
   MalfunctionDetectorOptions deaf;
   deaf.threshold = 1e9;
+  deaf.strong_evidence = 1e9;
   MalfunctionDetector never{deaf};
   EXPECT_EQ(Feed(stream, never), std::nullopt);
   EXPECT_FALSE(never.alarmed());
@@ -140,12 +141,28 @@ TEST(MalfunctionDetectorTest, AFallOfTheReturnWithNoLegBehavingDifferentlyNamesN
   EXPECT_GE(detector.alarms_given_up(), 1);  // the fall was seen
 }
 
+TEST(MalfunctionDetectorTest, ALegThatBreaksWithoutTheReturnFallingIsFoundByItsEvidence) {
+  for (Mode mode : {Mode::kLockedJoint, Mode::kInverted}) {
+    Stream stream;
+    stream.mode = mode;
+    stream.broken = 3;
+    stream.return_drop = 0;  // the team does not notice
+    MalfunctionDetector detector{MalfunctionDetectorOptions{}};
+    const std::optional<Detection> d = Feed(stream, detector);
+    ASSERT_TRUE(d.has_value()) << ModeName(mode);
+    EXPECT_EQ(d->agent, 3) << ModeName(mode);
+    EXPECT_TRUE(d->by_evidence) << ModeName(mode);
+    EXPECT_LE(d->episode - stream.malfunction_episode, 50) << ModeName(mode);
+  }
+}
+
 TEST(MalfunctionDetectorTest, TheMinimumEvidenceIsRespected) {
   Stream stream;
   stream.mode = Mode::kNoisy;
   stream.broken = 1;
   MalfunctionDetectorOptions strict;
   strict.min_evidence = 1e6;
+  strict.strong_evidence = 1e6;
   MalfunctionDetector detector{strict};
   EXPECT_EQ(Feed(stream, detector), std::nullopt);
 }
