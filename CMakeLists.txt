@@ -13,6 +13,7 @@ option(RQF_NATIVE "Compile for this machine's SIMD (-march=native); off gives a 
 option(RQF_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(RQF_BENCHMARKS "Build the benchmarks in tools/bench" ON)
 option(RQF_TESTS "Build the tests" ON)
+option(RQF_EXPORT "Build rqf-export (ONNX and NumPy export of a policy; needs libonnx-dev)" ON)
 option(RQF_OPENBLAS "Route Eigen's large matrix products to OpenBLAS (EIGEN_USE_BLAS); OFF uses Eigen's own kernels" ON)
 
 # -Wno-(maybe-)uninitialized: GCC 12 reports false positives inside its own AVX-512 intrinsics headers

@@ -18,6 +18,9 @@ packages=(
   libmujoco-dev libqhull-dev libgl-dev libopengl-dev libglx-dev
   # on-disk schemas, logging, command lines
   libprotobuf-dev protobuf-compiler libspdlog-dev libfmt-dev libcli11-dev
+  # rqf-export: ONNX 1.12 (its protos on the same Protobuf 3.21, and its checker), zlib for .npz; the export
+  # test checks the files with Python's onnx and PyTorch
+  libonnx-dev zlib1g-dev python3-onnx
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
   # the PyTorch reference of the benchmark (with OpenBLAS), reports and plots

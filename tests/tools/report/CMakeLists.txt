@@ -1,5 +1,4 @@
 # rqf-report's tests (Python unittest, Debian's python3 with matplotlib).
-set(RQF_PYTHON /usr/bin/python3 CACHE FILEPATH "Python 3 with numpy and matplotlib (Debian's)")
 add_test(NAME report_parts_test COMMAND ${RQF_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/report_parts_test.py)
 set_tests_properties(report_parts_test PROPERTIES LABELS unit TIMEOUT 60
                      ENVIRONMENT "RQF_REPORT_DIR=${CMAKE_BINARY_DIR}/tools/report")
