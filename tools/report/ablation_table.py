@@ -19,7 +19,7 @@ import math
 import os
 import sys
 
-from learner_curves import LearnerCsvError, LearnerCurve
+from learner_curves import LearnerCsvError, LearnerCurve, parse_labelled
 import paper_settings
 from run_data import RunData, RunDirError
 
@@ -99,17 +99,11 @@ def main(argv=None):
         args = parser.parse_args(argv)
     except SystemExit as e:
         return 0 if e.code == 0 else 2
-    rows = []
-    for value in args.run:
-        label, sep, run_dir = value.rpartition("=")
-        if not sep or not label or not run_dir:
-            print(f"rqf-ablation-table: --run {value!r}: expected LABEL=RUN_DIR", file=sys.stderr)
-            return 2
-        try:
-            rows.append(AblationRow(label, run_dir))
-        except (RunDirError, LearnerCsvError) as e:
-            print(f"rqf-ablation-table: {e}", file=sys.stderr)
-            return 2
+    try:
+        rows = [AblationRow(label, run_dir) for label, run_dir in parse_labelled(args.run, "--run", "RUN_DIR")]
+    except (RunDirError, LearnerCsvError) as e:
+        print(f"rqf-ablation-table: {e}", file=sys.stderr)
+        return 2
     write_table(rows, args.out, args.csv_out)
     print(f"rqf-ablation-table: wrote {os.path.abspath(args.out)}"
           + (f" and {os.path.abspath(args.csv_out)}" if args.csv_out else ""))

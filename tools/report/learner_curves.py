@@ -165,12 +165,13 @@ def write_learner_curves(curves, png_path, csv_path=None):
                             "" if diverged is None else int(diverged), "" if gap is None else f"{max(gap):.6g}"])
 
 
-def parse_labelled(values):
+def parse_labelled(values, flag="--csv", what="FILE"):
+    """[(label, path)] from LABEL=PATH arguments; LearnerCsvError names the flag of a malformed one."""
     pairs = []
     for v in values:
         label, sep, path = v.rpartition("=")  # a label may hold "=", a path rarely does
         if not sep or not label or not path:
-            raise LearnerCsvError(f"--csv {v!r}: expected LABEL=FILE")
+            raise LearnerCsvError(f"{flag} {v!r}: expected LABEL={what}")
         pairs.append((label, path))
     return pairs
 

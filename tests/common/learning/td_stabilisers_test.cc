@@ -12,16 +12,11 @@
 namespace rqf {
 namespace {
 
+using testing_util::ExactMaximizerOptions;
 using testing_util::ExactTargetMax;
 using testing_util::ExpectLossGradientMatchesFiniteDifferences;
 using testing_util::RandomBatch;
 using testing_util::SmallTeam;
-
-UpdateOptions Exact() {
-  UpdateOptions options;
-  options.maximizer.method = MaximizerMethod::kExactQuadratic;
-  return options;
-}
 
 TEST(TdLossTest, HuberIsHalfTheSquareInsideDeltaAndLinearOutside) {
   const TdLossSpec huber{TdLoss::kHuber, /*huber_delta=*/1.0};
@@ -110,9 +105,9 @@ TEST(TdStabilisersTest, IndependentHuberGradientMatchesFiniteDifferences) {
 TEST(TdStabilisersTest, HuberWithAHugeDeltaIsHalfTheSquaredLoss) {
   auto team = SmallTeam<double>(2, 3);
   const JointBatch<double> batch = RandomBatch<double>(2, 4, 16, 4);
-  UpdateOptions huber = Exact();
+  UpdateOptions huber = ExactMaximizerOptions();
   huber.loss = {TdLoss::kHuber, 1e6};
-  TdUpdater<double> squared_updater(Exact(), nullptr), huber_updater(huber, nullptr);
+  TdUpdater<double> squared_updater(ExactMaximizerOptions(), nullptr), huber_updater(huber, nullptr);
   Rng rng1(0), rng2(0);
   const std::vector<double> weights = {1.0, 0.3};
   const double squared =
@@ -128,7 +123,7 @@ TEST(TdStabilisersTest, DoubleTargetTakesThePredictionsArgmaxAndTheTargetsValue)
   const int agents = 2;
   auto team = SmallTeam<double>(agents, 21);  // target = prediction + noise: the two networks disagree
   const JointBatch<double> batch = RandomBatch<double>(agents, 4, 32, 22);
-  UpdateOptions options = Exact();
+  UpdateOptions options = ExactMaximizerOptions();
   options.target = BootstrapTarget::kDouble;
   TdUpdater<double> updater(options, nullptr);
   Rng rng(5);
@@ -199,13 +194,13 @@ TEST(TdStabilisersTest, TheGradientClipBoundsTheGlobalNormAndKeepsTheDirection) 
   auto team = SmallTeam<double>(3, 41);
   const JointBatch<double> batch = RandomBatch<double>(3, 4, 16, 42);
   const std::vector<double> weights = {1.0, 2.0, 0.5};
-  TdUpdater<double> free_updater(Exact(), nullptr);
+  TdUpdater<double> free_updater(ExactMaximizerOptions(), nullptr);
   Rng rng(1);
   const UpdateDiagnostics free = free_updater.ComputeLossAndGradients(UpdateRule::kRelational, team, batch, weights, rng);
   ASSERT_GT(free.gradient_norm, 0.0);
   EXPECT_FALSE(free.gradient_clipped);
 
-  UpdateOptions clipped_options = Exact();
+  UpdateOptions clipped_options = ExactMaximizerOptions();
   clipped_options.max_gradient_norm = free.gradient_norm / 4;
   TdUpdater<double> clipped_updater(clipped_options, nullptr);
   const UpdateDiagnostics clipped =
@@ -220,7 +215,7 @@ TEST(TdStabilisersTest, TheGradientClipBoundsTheGlobalNormAndKeepsTheDirection) 
   EXPECT_NEAR(std::sqrt(norm2), clipped_options.max_gradient_norm, 1e-12);
 
   // A bound above the norm changes nothing.
-  UpdateOptions loose = Exact();
+  UpdateOptions loose = ExactMaximizerOptions();
   loose.max_gradient_norm = free.gradient_norm * 2;
   TdUpdater<double> loose_updater(loose, nullptr);
   EXPECT_FALSE(loose_updater.ComputeLossAndGradients(UpdateRule::kRelational, team, batch, weights, rng).gradient_clipped);
@@ -231,7 +226,7 @@ TEST(TdStabilisersTest, TheRewardClipBoundsTheRewardInTheTarget) {
   auto team = SmallTeam<double>(1, 51);
   JointBatch<double> batch = RandomBatch<double>(1, 4, 8, 52);
   batch.terminals.setOnes();  // y = r: the loss is mean (clip(r) - Q)^2
-  UpdateOptions options = Exact();
+  UpdateOptions options = ExactMaximizerOptions();
   options.reward_clip = 0.5;
   TdUpdater<double> updater(options, nullptr);
   Rng rng(2);
@@ -257,7 +252,7 @@ TEST(TdStabilisersTest, TwinMinBootstrapsFromTheSmallerOfTheTwoTargetMaxima) {
   const auto twin = SmallTeam<double>(agents, 62);  // other weights: the two maxima differ
   const JointBatch<double> batch = RandomBatch<double>(agents, 4, 16, 63);
   const std::vector<double> weights = {1.0, 0.5};
-  UpdateOptions options = Exact();
+  UpdateOptions options = ExactMaximizerOptions();
   options.target = BootstrapTarget::kTwinMin;
   TdUpdater<double> updater(options, nullptr);
   Rng rng(6);
@@ -316,7 +311,7 @@ TEST(TdStabilisersTest, OptionsAreValidatedAgainstTheBasisAndTheMaximizer) {
   EXPECT_EQ(options.Validate(basis), "");
   options.loss = {TdLoss::kHuber, 0.0};
   EXPECT_EQ(options.Validate(basis), "loss.huber_delta must be > 0, got 0.000000");
-  options = Exact();
+  options = ExactMaximizerOptions();
   options.target = BootstrapTarget::kTopFractionMean;
   EXPECT_EQ(options.Validate(basis), "target top_fraction_mean needs the random-search maximizer");
   options = UpdateOptions{};

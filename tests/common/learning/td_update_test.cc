@@ -9,6 +9,7 @@
 namespace rqf {
 namespace {
 
+using testing_util::ExactMaximizerOptions;
 using testing_util::ExactTargetMax;
 using testing_util::ExpectLossGradientMatchesFiniteDifferences;
 using testing_util::RandomBatch;
@@ -47,8 +48,7 @@ double HandLoss(const std::vector<AgentNetworks<double>>& team, const JointBatch
 TEST(TdUpdateTest, RelationalWithTheIdentityGraphIsThePlainSumOfAgents) {
   auto team = SmallTeam<double>(4, 3);
   const JointBatch<double> batch = RandomBatch<double>(4, 4, 16, 4);
-  UpdateOptions options;
-  options.maximizer.method = MaximizerMethod::kExactQuadratic;
+  const UpdateOptions options = ExactMaximizerOptions();
   TdUpdater<double> updater(options, nullptr);
   Rng rng(0);
   const RelationalGraph identity = RelationalGraph::Identity(4);
@@ -151,8 +151,7 @@ TEST(TdUpdateTest, DiagnosticsReportLossQAndGradientNorms) {
 TEST(TdUpdateTest, GreedyActionStatisticsAreThoseOfTheTargetNetworksMaximisingActions) {
   auto team = SmallTeam<double>(2, 21);
   const JointBatch<double> batch = RandomBatch<double>(2, 4, 32, 22);
-  UpdateOptions options;
-  options.maximizer.method = MaximizerMethod::kExactQuadratic;
+  const UpdateOptions options = ExactMaximizerOptions();
   TdUpdater<double> updater(options, nullptr);
   Rng rng(5);
   const UpdateDiagnostics d = updater.ComputeLossAndGradients(UpdateRule::kIndependent, team, batch, {}, rng);

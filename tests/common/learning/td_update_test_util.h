@@ -11,6 +11,13 @@
 
 namespace rqf::testing_util {
 
+// The update's options with the exact (deterministic) order-2 maximiser, so that results are hand-checkable.
+inline UpdateOptions ExactMaximizerOptions() {
+  UpdateOptions options;
+  options.maximizer.method = MaximizerMethod::kExactQuadratic;
+  return options;
+}
+
 inline QFunctionalSpec SmallSpec() {
   QFunctionalSpec spec;
   spec.observation_dim = 4;
