@@ -9,6 +9,7 @@ Environment (set by CTest): RQF_LAUNCH_BINARY, RQF_REPORT, RQF_SOURCE_DIR."""
 import csv
 import math
 import os
+import re
 import shutil
 import subprocess
 import tempfile
@@ -92,7 +93,11 @@ class ReportTest(unittest.TestCase):
                         sd = math.sqrt(sum((v - mean) ** 2 for v in values) / 1)
                         ci = T975_DOF1 * sd / math.sqrt(2)
                         self.assertAlmostEqual(float(row["ci95"]), ci, delta=1e-4 * max(1.0, ci))
-                        self.assertIn(f"{mean:.2f} ± {ci:.2f}", markdown)
+                        # The Markdown rounds to 2 decimals; T975_DOF1 has 6 digits, so compare the printed
+                        # interval within that precision rather than as a string (311.525 rounds either way).
+                        printed = re.search(re.escape(f"{mean:.2f} ± ") + r"([0-9.]+)", markdown)
+                        self.assertIsNotNone(printed, f"{mean:.2f} ± ... in Table I")
+                        self.assertAlmostEqual(float(printed.group(1)), ci, delta=0.006 + 1e-4 * ci)
                     else:
                         self.assertEqual(row["ci95"], "")
                         self.assertIn(f"{mean:.2f} (1 seed, no CI)", markdown)
@@ -163,6 +168,37 @@ class ReportTest(unittest.TestCase):
         result = report("--runs", self.run_dir("RQF", 1), self.run_dir("RQF", 1), "--out", self.tmp)
         self.assertEqual(result.returncode, 2)
         self.assertIn("are both RQF seed 1", result.stderr)
+
+    def test_the_ablation_table_row_equals_a_recomputation_from_the_runs_csvs(self):
+        ablation = os.path.join(os.path.dirname(REPORT), "rqf-ablation-table")
+        md, table_csv = os.path.join(self.tmp, "ablation.md"), os.path.join(self.tmp, "ablation.csv")
+        result = subprocess.run([ablation, "--run", f"huber=1={self.run_dir('RQF', 1)}",
+                                 f"iqf={self.run_dir('IQF', 1)}", "--out", md, "--csv-out", table_csv],
+                                capture_output=True, text=True, timeout=120)
+        self.assertEqual(result.returncode, 0, result.stderr)
+        with open(table_csv, newline="") as f:
+            rows = {r["label"]: r for r in csv.DictReader(f)}
+        self.assertEqual(list(rows), ["huber=1", "iqf"])  # a label may hold "="
+        with open(os.path.join(self.run_dir("RQF", 1), "learner.csv"), newline="") as f:
+            learner = list(csv.DictReader(f))
+        self.assertEqual(int(rows["huber=1"]["updates"]), int(learner[-1]["updates"]))
+        self.assertAlmostEqual(float(rows["huber=1"]["max_loss"]), max(float(r["loss"]) for r in learner),
+                               delta=1e-5 * max(float(r["loss"]) for r in learner))
+        periodic = [r for r in eval_rows(self.run_dir("RQF", 1)) if r["final_test"] in ("0", "false")][-5:]
+        if periodic:
+            expected = sum(float(r["mean_return"]) for r in periodic) / len(periodic)
+            self.assertAlmostEqual(float(rows["huber=1"]["mean_greedy_return_last_rounds"]), expected, places=3)
+        with open(md) as f:
+            self.assertIn("| huber=1 |", f.read())
+        # The smoke config is not the paper's: its departures are named, not hidden.
+        self.assertIn("learner.batch_size = 128", rows["iqf"]["departures"])
+
+    def test_the_ablation_table_refuses_a_run_without_a_label(self):
+        ablation = os.path.join(os.path.dirname(REPORT), "rqf-ablation-table")
+        result = subprocess.run([ablation, "--run", self.run_dir("RQF", 1), "--out", os.path.join(self.tmp, "x.md")],
+                                capture_output=True, text=True, timeout=120)
+        self.assertEqual(result.returncode, 2)
+        self.assertIn("expected LABEL=RUN_DIR", result.stderr)
 
 
 if __name__ == "__main__":
