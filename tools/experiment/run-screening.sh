@@ -1,17 +1,21 @@
 #!/usr/bin/env bash
 # The screening ablation of RQF's stabilisers (docs/RESULTS.md, "Making RQF learn"): each variant is
-# configs/screen-rqf.textproto with the --set overrides below, run in-process by rqf-train, one at a time with
+# configs/screen-rqf.textproto with the --set overrides below, run in-process by rqf-train (or, with --mode dds,
+# over DDS by rqf-launch: the learner and actor processes of the experiment), one at a time with
 # 2 update threads (on 2 cores that beat two runs side by side: ~95 against 2 x 38 updates/s in the pilots),
 # one seed, with OpenBLAS's kernel for the CPU (OPENBLAS_CORETYPE unset, as rqf-experiment does). A variant whose run directory is
 # finished (DIR.done) is skipped, so the script can be run again after an interruption (an unfinished run starts over).
 #
-#   tools/experiment/run-screening.sh [--build build] [--root runs/screen] [--seed 1] [--parallel 1] [VARIANT...]
+#   tools/experiment/run-screening.sh [--build build] [--root runs/screen] [--seed 1] [--parallel 1]
+#                                     [--mode inprocess|dds] [--episodes N] [VARIANT...]
+#
+# A DDS run's directory is NAME-dds-seedK; --episodes shortens the screening (total_training_episodes).
 #
 # Then: build/tools/report/rqf-ablation-table --run NAME=runs/screen/NAME-seed1 ... --out table.md
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 
-build=build root=runs/screen seed=1 parallel=1
+build=build root=runs/screen seed=1 parallel=1 mode=inprocess episodes=
 chosen=()
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -19,7 +23,9 @@ while [ $# -gt 0 ]; do
     --root) root=$2; shift 2 ;;
     --seed) seed=$2; shift 2 ;;
     --parallel) parallel=$2; shift 2 ;;
-    -h|--help) sed -n 2,9p "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    --mode) mode=$2; shift 2 ;;
+    --episodes) episodes=$2; shift 2 ;;
+    -h|--help) sed -n 2,13p "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     -*) echo "run-screening: unknown flag $1" >&2; exit 2 ;;
     *) chosen+=("$1"); shift ;;
   esac
@@ -42,33 +48,45 @@ declare -A variants=(
   [huber_double_gradclip10]="learner.loss=HUBER learner.target=DOUBLE learner.max_gradient_norm=10"
   [twinmin]="learner.target=TWIN_MIN"
   [huber_twinmin]="learner.loss=HUBER learner.target=TWIN_MIN"
+  [huber_gamma095]="learner.loss=HUBER learner.gamma=0.95"
+  [huber_lr3e5]="learner.loss=HUBER learner.learning_rate=0.00003"
+  [huber_double_gamma095]="learner.loss=HUBER learner.target=DOUBLE learner.gamma=0.95"
   [iqf]="learner.algorithm=IQF"          # the reference: IQF in the same screening conditions
   [iqf_huber]="learner.algorithm=IQF learner.loss=HUBER"
 )
 order=(paper huber double top1pct gradclip10 rewardclip20 invpow5 twinmin invnorm gamma095 huber_double huber_top1pct
-       huber_gradclip10 huber_double_gradclip10 huber_twinmin iqf iqf_huber)
+       huber_gradclip10 huber_double_gradclip10 huber_twinmin huber_gamma095 huber_lr3e5 huber_double_gamma095 iqf
+       iqf_huber)
 [ ${#chosen[@]} -gt 0 ] && order=("${chosen[@]}")
 
-train="$build/tools/train/rqf-train"
-[ -x "$train" ] || { echo "run-screening: $train not built" >&2; exit 2; }
+case "$mode" in
+  inprocess) runner="$build/tools/train/rqf-train" suffix="" ;;
+  dds) runner="$build/tools/launch/rqf-launch" suffix="-dds" ;;
+  *) echo "run-screening: --mode $mode: inprocess or dds" >&2; exit 2 ;;
+esac
+[ -x "$runner" ] || { echo "run-screening: $runner not built" >&2; exit 2; }
 mkdir -p "$root"
 threads=$(( $(nproc) / parallel )); [ "$threads" -ge 1 ] || threads=1
 unset OPENBLAS_CORETYPE OPENBLAS_L2_SIZE
 
 run_variant() {
-  local name=$1 dir="$root/$1-seed$seed"
+  local name=$1 dir="$root/$1$suffix-seed$seed" slot=$2
   if [ -f "$dir.done" ]; then
     echo "run-screening: $name: complete, skipped"
     return 0
   fi
   rm -rf "$dir"
-  local sets=(--set "run.seed=$seed" --set "run.name=$name-seed$seed")
+  local sets=(--set "run.seed=$seed" --set "run.name=$name$suffix-seed$seed")
+  [ -n "$episodes" ] && sets+=(--set "total_training_episodes=$episodes")
+  # Parallel DDS runs each get their own domain, so that no run hears another.
+  [ "$mode" = dds ] && sets+=(--set "transport.domain_id=$((50 + slot))")
+  local extra=(); [ "$mode" = dds ] && extra=(--no-progress)
   for s in ${variants[$name]}; do sets+=(--set "$s"); done
   echo "run-screening: $name: started ($(date +%H:%M:%S))"
   local start=$SECONDS
-  # rqf-train's log (with its progress line and ETA) goes to DIR.out; DIR.done marks a finished run.
-  if "$train" --config configs/screen-rqf.textproto "${sets[@]}" --run-dir "$dir" --update-threads "$threads" \
-      > "$dir.out" 2>&1; then
+  # The runner's log (rqf-train's with its progress line and ETA) goes to DIR.out; DIR.done marks a finished run.
+  if "$runner" --config configs/screen-rqf.textproto "${sets[@]}" --run-dir "$dir" --update-threads "$threads" \
+      "${extra[@]}" > "$dir.out" 2>&1; then
     touch "$dir.done"
     echo "run-screening: $name: done in $(( (SECONDS - start) / 60 )) min"
   else
@@ -79,9 +97,10 @@ run_variant() {
 for name in "${order[@]}"; do
   [ -n "${variants[$name]+x}" ] || { echo "run-screening: unknown variant $name (${!variants[*]})" >&2; exit 2; }
 done
-running=0
+running=0 slot=0
 for name in "${order[@]}"; do
-  run_variant "$name" &
+  run_variant "$name" "$slot" &
+  slot=$(( (slot + 1) % 50 ))
   running=$((running + 1))
   if [ "$running" -ge "$parallel" ]; then wait -n || true; running=$((running - 1)); fi
 done
