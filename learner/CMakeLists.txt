@@ -27,6 +27,7 @@ add_library(rqf_learner_engine STATIC
   learner_engine.cc
   learner_metrics.cc
   malfunction_detector.cc
+  malfunction_watch.cc
   log_throttle.cc
   replay_snapshot.cc
   round_statistics.cc

@@ -44,6 +44,10 @@ class ExperimentSchedule {
   // Applies the next event: malfunctions, graph, phase. REQUIRES: next_event() < num_events().
   void ApplyNextEvent();
 
+  // Replaces the graph in force from outside the schedule (a detection, learner/malfunction_watch.h); a later
+  // event's graph replaces it in turn.
+  void ReplaceGraph(RelationalGraph graph) { graph_ = std::move(graph); }
+
   // The graph in force (the initial one until an event replaces it).
   const RelationalGraph& graph() const { return graph_; }
   // Malfunctions in force, by agent.

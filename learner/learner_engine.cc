@@ -129,14 +129,20 @@ StatusOr<std::unique_ptr<LearnerEngine>> LearnerEngine::Create(const config::Run
   }
   auto schedule = ExperimentSchedule::Create(config, options.shape.num_agents);
   if (!schedule.ok()) return schedule.status();
+  std::unique_ptr<MalfunctionWatch> watch;
+  if (config.detection().enabled()) {
+    RQF_ASSIGN_OR_RETURN(watch, MalfunctionWatch::Create(config.detection(), options.shape));
+  }
   std::unique_ptr<LearnerEngine> engine(
       new LearnerEngine(config, std::move(options), std::move(schedule).value()));
+  engine->watch_ = std::move(watch);
   if (!engine->options_.run_dir.empty()) {
     std::vector<std::string> reasons;
     for (int r = 0; r < kNumRejectReasons; ++r) reasons.push_back(RejectReasonName(RejectReason(r)));
     auto metrics = LearnerMetrics::Open(engine->options_.run_dir, engine->options_.shape.num_agents, reasons);
     if (!metrics.ok()) return metrics.status();
     engine->metrics_.emplace(std::move(metrics).value());
+    if (engine->watch_) RQF_RETURN_IF_ERROR(engine->metrics_->OpenDetections());
   }
   {
     std::lock_guard<std::mutex> lock(engine->mu_);
@@ -198,6 +204,7 @@ void LearnerEngine::ReportMetricsError(const Status& status) const {
 
 std::optional<RejectReason> LearnerEngine::Ingest(const TransitionBatch& batch) {
   if (auto reason = validator_.Check(batch)) return reason;
+  if (watch_) watch_->Observe(batch);
   const ReplayShape& shape = options_.shape;
   const int64_t obs_block = int64_t(shape.num_agents) * shape.observation_dim;
   const int64_t action_block = int64_t(shape.num_agents) * shape.action_dim;
@@ -233,6 +240,7 @@ std::optional<RejectReason> LearnerEngine::Ingest(const TransitionBatch& batch) 
 bool LearnerEngine::OnEpisode(const EpisodeReport& report) {
   const std::string problem = CheckEpisodeReport(report, options_.run_id);
   std::lock_guard<std::mutex> lock(mu_);
+  ++episode_reports_;
   if (!problem.empty()) {
     ++episodes_rejected_[problem];
     int64_t suppressed = 0;
@@ -272,6 +280,11 @@ bool LearnerEngine::OnEpisode(const EpisodeReport& report) {
   }
   // A training episode.
   ++global_episodes_;
+  if (watch_) {
+    if (auto graph_switch = watch_->OnEpisode(global_episodes_, report.episode_return())) {
+      ApplyDetectionLocked(*graph_switch);
+    }
+  }
   if (metrics_) {
     TrainEpisodeRow row;
     row.global_episode = global_episodes_;
@@ -295,6 +308,35 @@ bool LearnerEngine::OnEpisode(const EpisodeReport& report) {
   if (global_episodes_ <= last_periodic) eval_.OnTrainingEpisodes(global_episodes_);
   AdvanceLocked();
   return true;
+}
+
+void LearnerEngine::ApplyDetectionLocked(const MalfunctionWatch::GraphSwitch& graph_switch) {
+  const Detection& d = graph_switch.detection;
+  ++detections_;
+  DetectionRow row;
+  row.global_episode = d.episode;
+  row.alarm_episode = d.alarm_episode;
+  row.agent = d.agent;
+  row.statistic = d.statistic;
+  row.evidence = d.evidence;
+  row.runner_up = d.runner_up;
+  row.by_evidence = d.by_evidence;
+  row.graph_applied = graph_switch.graph_name;
+  for (const auto& [agent, malfunction] : schedule_.malfunctions()) {
+    const std::string sep = row.true_agent.empty() ? "" : ";";
+    row.true_agent += sep + std::to_string(agent);
+    row.true_mode += sep + config::MalfunctionConfig::Mode_Name(malfunction.mode());
+  }
+  spdlog::warn("learner: episode {}: the detector names agent {} (alarm at episode {}, {}; evidence {:.2f}, next "
+               "{:.2f}); applying graph {}{}",
+               d.episode, d.agent, d.alarm_episode,
+               d.by_evidence ? "by its evidence" : fmt::format("return statistic {:.1f}", d.statistic), d.evidence,
+               d.runner_up, graph_switch.graph_name,
+               row.true_agent.empty() ? " (no malfunction is scheduled)"
+                                      : " (scheduled: agent " + row.true_agent + " " + row.true_mode + ")");
+  schedule_.ReplaceGraph(graph_switch.graph);
+  RefreshUpdateGraphLocked();
+  if (metrics_) ReportMetricsError(metrics_->AppendDetection(row));
 }
 
 void LearnerEngine::AdvanceLocked() {
@@ -460,6 +502,7 @@ Control LearnerEngine::ControlState() const {
   Control control;
   control.run_id(options_.run_id);
   control.config_hash(config_hash_);
+  control.episode_reports(uint64_t(episode_reports_));
   const bool done = DoneLocked();
   const int64_t env_steps = env_steps_base_ + limiter_.inserted();
   if (done) {

@@ -20,6 +20,9 @@
 //     test round of the ending phase runs first, and train actors get no insert credit until it is done.
 //   - evaluation: every evaluation.every_episodes training episodes a round of episodes_per_round greedy
 //     episodes is requested with the latest published weights version pinned (EvaluationRounds).
+//   - detection (config `detection`, off by default): every accepted batch and every training episode's return
+//     go to a MalfunctionWatch; when it names a broken agent the graph_on_detection applies as a scheduled
+//     graph event would (the update's c_j, the control state, learner.csv) and detections.csv gets a row.
 //   - end: at total_training_episodes the train actors get no more credit, a final test round runs (if
 //     configured), and then the control state says stop.
 //
@@ -52,6 +55,7 @@
 #include "learner/evaluation_rounds.h"
 #include "learner/experiment_schedule.h"
 #include "learner/learner_metrics.h"
+#include "learner/malfunction_watch.h"
 #include "learner/rate_limiter.h"
 #include "learner/replay_buffer.h"
 #include "learner/sample_validator.h"
@@ -192,6 +196,8 @@ class LearnerEngine {
   bool TrainingFrozenLocked() const;
   bool DoneLocked() const;
   void RefreshUpdateGraphLocked();
+  // REQUIRES: mu_ held. Applies a detection's graph and records it.
+  void ApplyDetectionLocked(const MalfunctionWatch::GraphSwitch& graph_switch);
   void ReportMetricsError(const Status& status) const;
   Params WeightsLocked(uint64_t version) const;  // REQUIRES: update_mu_ held
 
@@ -227,6 +233,9 @@ class LearnerEngine {
   uint64_t watched_round_ = 0;  // the active round ReissueStalledEvalRound watches, and its last episode
   std::chrono::steady_clock::time_point round_progress_at_{};
   std::optional<LearnerMetrics> metrics_;
+  std::unique_ptr<MalfunctionWatch> watch_;  // with `detection` enabled; thread-safe itself
+  int64_t detections_ = 0;
+  int64_t episode_reports_ = 0;  // every OnEpisode call, accepted or not (Control.episode_reports)
   int64_t global_episodes_ = 0;
   int64_t updates_base_ = 0;    // updates before a restore whose replay was not restored
   int64_t env_steps_base_ = 0;  // env steps likewise

@@ -114,8 +114,30 @@ Status LearnerMetrics::Flush() {
   return learner_.Flush();
 }
 
+Status LearnerMetrics::OpenDetections() {
+  if (detections_) return Status::Ok();
+  RQF_ASSIGN_OR_RETURN(CsvWriter detections,
+                       CsvWriter::Open(run_dir_ / "detections.csv",
+                                       {"global_episode", "alarm_episode", "agent", "statistic", "evidence",
+                                        "runner_up", "by_evidence", "true_agent", "true_mode", "graph_applied"}));
+  detections_.emplace(std::move(detections));
+  return Status::Ok();
+}
+
+Status LearnerMetrics::AppendDetection(const DetectionRow& row) {
+  RQF_RETURN_IF_ERROR(OpenDetections());
+  RQF_RETURN_IF_ERROR(detections_->AppendRow(
+      {Int(row.global_episode), Int(row.alarm_episode), Int(row.agent), CsvNumber(row.statistic),
+       CsvNumber(row.evidence), CsvNumber(row.runner_up), row.by_evidence ? "1" : "0", row.true_agent,
+       row.true_mode, row.graph_applied}));
+  return detections_->Flush();
+}
+
 Status LearnerMetrics::DropRowsAfter(int64_t global_episodes, int64_t eval_rounds, int64_t updates) {
   RQF_RETURN_IF_ERROR(train_.DropRowsAfter(global_episodes));
+  if (detections_) {
+    RQF_RETURN_IF_ERROR(detections_->DropRowsAfter(global_episodes));
+  }
   RQF_RETURN_IF_ERROR(eval_.DropRowsAfter(eval_rounds));
   return learner_.DropRowsAfter(updates);
 }

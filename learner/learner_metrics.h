@@ -3,6 +3,7 @@
 //   eval.csv     one row per finished evaluation round (key: round)
 //   learner.csv  one row every stats_every_updates updates (key: updates)
 //   trajectories/round_<round>.csv   the kept x-y torso paths of a round (episode, step, x, y)
+//   detections.csv  with `detection` enabled: one row per malfunction the learner detected (key: global_episode)
 // The first column of each file is its key, so that a resumed run can drop the rows written after the
 // checkpoint it resumes from (DropRowsAfter) and continue without duplicates.
 //
@@ -13,6 +14,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -57,6 +59,18 @@ struct LearnerRow {
   std::map<std::string, int64_t> rejected_by_reason;  // cumulative
 };
 
+// A malfunction the learner detected (learner/malfunction_watch.h), with the schedule's truth beside it.
+struct DetectionRow {
+  int64_t global_episode = 0;  // the training episode at which the agent was named
+  int64_t alarm_episode = 0;
+  int agent = -1;
+  double statistic = 0, evidence = 0, runner_up = 0;
+  bool by_evidence = false;
+  std::string true_agent;  // the schedule's malfunctions in force then, "2" (or "0;2"); "" if none
+  std::string true_mode;   // their modes, "LOCKED_JOINT" (or "ZERO_ACTION;NOISY")
+  std::string graph_applied;  // "PAPER_AFTER(2)" or "edges"
+};
+
 class LearnerMetrics {
  public:
   // Creates `run_dir` (and trajectories/) if needed and opens the three files for appending.
@@ -68,6 +82,9 @@ class LearnerMetrics {
   Status AppendTrain(const TrainEpisodeRow& row);
   Status AppendEval(const EvalRoundResult& result);
   Status AppendLearner(const LearnerRow& row);
+  // Opens detections.csv (once; with `detection` enabled), then appends to it.
+  Status OpenDetections();
+  Status AppendDetection(const DetectionRow& row);
   Status Flush();
   // Drops rows after the given keys (see above).
   Status DropRowsAfter(int64_t global_episodes, int64_t eval_rounds, int64_t updates);
@@ -87,6 +104,7 @@ class LearnerMetrics {
   CsvWriter train_;
   CsvWriter eval_;
   CsvWriter learner_;
+  std::optional<CsvWriter> detections_;
   std::vector<std::string> reject_reasons_;
   std::chrono::milliseconds flush_interval_{1000};
   std::chrono::steady_clock::time_point last_train_flush_ = std::chrono::steady_clock::now();

@@ -320,6 +320,40 @@ void CheckTransport(Checker& check, const config::TransportConfig& transport) {
   }
 }
 
+// The detector's options, and a graph_on_detection whose PAPER_AFTER takes the agent the detector names.
+void CheckDetection(Checker& check, const config::DetectionConfig& detection) {
+  if (detection.has_graph_on_detection()) {
+    const std::string prefix = "detection.graph_on_detection";
+    GraphConfig graph = detection.graph_on_detection();
+    if (graph.has_preset() && graph.preset() == GraphConfig::PAPER_AFTER) {
+      if (graph.has_agent()) {
+        check.Add(prefix + ".agent", "must be left out: PAPER_AFTER takes the agent the detector names");
+      }
+      graph.set_agent(0);  // any agent: the rest of the graph is checked as written
+    }
+    CheckGraph(check, prefix, graph);
+  }
+  check.DoubleInRange("detection.threshold", detection.threshold(), 0, true, kInf, true);
+  check.DoubleInRange("detection.drift", detection.drift(), 0, false, kInf, true);
+  check.IntAtLeast("detection.warmup_episodes", detection.warmup_episodes(), 1);
+  check.DoubleInRange("detection.baseline_episodes", detection.baseline_episodes(), 1, false, kInf, true);
+  check.DoubleInRange("detection.fast_samples", detection.fast_samples(), 1, false, kInf, true);
+  if (!(detection.slow_samples() > detection.fast_samples())) {
+    check.Add("detection.slow_samples", "must be > detection.fast_samples (" +
+                                            std::to_string(detection.fast_samples()) + "), got " +
+                                            std::to_string(detection.slow_samples()));
+  }
+  check.DoubleInRange("detection.min_evidence", detection.min_evidence(), 1, false, kInf, true);
+  check.DoubleInRange("detection.min_margin", detection.min_margin(), 1, false, kInf, true);
+  if (!(detection.strong_evidence() >= detection.min_evidence())) {
+    check.Add("detection.strong_evidence", "must be >= detection.min_evidence (" +
+                                               std::to_string(detection.min_evidence()) + "), got " +
+                                               std::to_string(detection.strong_evidence()));
+  }
+  check.IntAtLeast("detection.strong_episodes", detection.strong_episodes(), 1);
+  check.IntAtLeast("detection.identify_within_episodes", detection.identify_within_episodes(), 1);
+}
+
 }  // namespace
 
 std::vector<ConfigIssue> FindConfigIssues(const config::RunConfig& config) {
@@ -334,6 +368,7 @@ std::vector<ConfigIssue> FindConfigIssues(const config::RunConfig& config) {
   CheckSchedule(check, config);
   CheckEvaluationAndActors(check, config);
   CheckTransport(check, config.transport());
+  CheckDetection(check, config.detection());
   return check.Take();
 }
 

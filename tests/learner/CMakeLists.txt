@@ -3,6 +3,7 @@ rqf_add_test(NAME rate_limiter_test SOURCES rate_limiter_test.cc LIBS rqf_learne
 rqf_add_test(NAME sample_validator_test SOURCES sample_validator_test.cc LIBS rqf_learner_engine LABELS unit TIMEOUT 60)
 rqf_add_test(NAME epsilon_schedule_test SOURCES epsilon_schedule_test.cc LIBS rqf_learner_engine LABELS unit TIMEOUT 60)
 rqf_add_test(NAME malfunction_detector_test SOURCES malfunction_detector_test.cc LIBS rqf_learner_engine LABELS unit TIMEOUT 120)
+rqf_add_test(NAME learner_detection_test SOURCES learner_detection_test.cc LIBS rqf_learner_engine LABELS unit TIMEOUT 120)
 rqf_add_test(NAME experiment_schedule_test SOURCES experiment_schedule_test.cc LIBS rqf_learner_engine LABELS unit
              TIMEOUT 60)
 rqf_add_test(NAME evaluation_rounds_test SOURCES evaluation_rounds_test.cc LIBS rqf_learner_engine LABELS unit

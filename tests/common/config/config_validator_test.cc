@@ -39,6 +39,22 @@ std::string OnlyIssue(const std::vector<std::string>& assignments) {
 
 TEST(ConfigValidatorTest, TheDefaultConfigIsValid) { EXPECT_THAT(Issues({}), IsEmpty()); }
 
+TEST(ConfigValidatorTest, TheDetectorsOptionsAndItsGraphAreChecked) {
+  EXPECT_THAT(Issues({"detection.enabled=true"}), IsEmpty());
+  EXPECT_THAT(Issues({"detection={enabled: true graph_on_detection {preset: PAPER_AFTER}}"}), IsEmpty());
+  EXPECT_EQ(OnlyIssue({"detection={graph_on_detection {preset: PAPER_AFTER agent: 1}}"}),
+            "detection.graph_on_detection.agent must be left out: PAPER_AFTER takes the agent the detector names");
+  EXPECT_EQ(OnlyIssue({"detection={graph_on_detection {edge {i: 0 j: 5}}}"}),
+            "detection.graph_on_detection.edge[0].j must be in [0, 3], got 5");
+  EXPECT_EQ(OnlyIssue({"detection.threshold=0"}), "detection.threshold must be in (0, inf), got 0");
+  EXPECT_EQ(OnlyIssue({"detection.warmup_episodes=0"}), "detection.warmup_episodes must be >= 1, got 0");
+  EXPECT_EQ(OnlyIssue({"detection.slow_samples=100"}),
+            "detection.slow_samples must be > detection.fast_samples (2000.000000), got 100.000000");
+  EXPECT_EQ(OnlyIssue({"detection.strong_evidence=1.5"}),
+            "detection.strong_evidence must be >= detection.min_evidence (2.000000), got 1.500000");
+  EXPECT_EQ(OnlyIssue({"detection.min_margin=0.5"}), "detection.min_margin must be in [1, inf), got 0.5");
+}
+
 TEST(ConfigValidatorTest, OutOfRangeValueNamesFieldRangeValueAndSource) {
   const Status status = ValidateRunConfig(Resolved({"learner.tau=2"}), "configs/x.textproto");
   EXPECT_EQ(status.code(), StatusCode::kInvalidArgument);
