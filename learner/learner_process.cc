@@ -58,6 +58,7 @@ StatusOr<std::unique_ptr<LearnerProcess>> LearnerProcess::Create(
   if (engine == nullptr) return InvalidArgumentError("LearnerProcess needs an engine");
   std::unique_ptr<LearnerProcess> process(new LearnerProcess(engine, options));
   process->host_ = HostName();
+  process->lockstep_ = engine->config().learner().lockstep();
   RQF_RETURN_IF_ERROR(
       FromTransport(transport::Participant::Create(participant_options, &process->participant_),
                     "creating the DDS participant"));
@@ -91,6 +92,12 @@ void LearnerProcess::TransitionsLoop() {
       // Rejections are counted and logged (throttled) by the engine.
       (void)engine_->Ingest(batch);
       batches_received_.fetch_add(1);
+      // Lockstep: a version after every batch that completes publish_every_updates updates, as the offline
+      // replay takes them, so that the versions (and the eval rounds that pin them) depend on the data alone,
+      // not on when the main loop gets round to publishing.
+      if (lockstep_) {
+        if (std::optional<Params> params = engine_->MaybeWeights()) WriteWeights(*params);
+      }
     }
   }
 }
@@ -157,16 +164,22 @@ void LearnerProcess::MaybePublishWeights() {
   }
   std::optional<Params> params = engine_->MaybeWeights();
   if (!params) return;
-  // KEEP_LAST: never blocks.
-  const transport::TransportStatus status = params_->Write(*params, milliseconds(100));
-  if (!status.ok()) {
-    spdlog::error("learner: publishing weights version {}: {}", params->version(), status.ToString());
-    return;
+  if (WriteWeights(*params)) {
+    weights_in_flight_ = true;
+    weights_written_at_ = now;
   }
-  spdlog::debug("learner: published weights version {} (after {} updates)", params->version(),
-                params->update_count());
-  weights_in_flight_ = true;
-  weights_written_at_ = now;
+}
+
+bool LearnerProcess::WriteWeights(const Params& params) {
+  // KEEP_LAST: never blocks.
+  const transport::TransportStatus status = params_->Write(params, milliseconds(100));
+  if (!status.ok()) {
+    spdlog::error("learner: publishing weights version {}: {}", params.version(), status.ToString());
+    return false;
+  }
+  spdlog::debug("learner: published weights version {} (after {} updates)", params.version(),
+                params.update_count());
+  return true;
 }
 
 void LearnerProcess::PublishControl(Control control) {
@@ -256,6 +269,11 @@ Status LearnerProcess::Run() {
   heartbeat_updates_ = initial.updates;
   PublishHeartbeat(ProcessState::kStarting);
   readers_stop_.store(false);
+  // Lockstep: the first version (the start's weights, or the restored ones) before any batch, from this thread;
+  // the later ones come from the transitions thread.
+  if (lockstep_) {
+    if (std::optional<Params> params = engine_->MaybeWeights()) WriteWeights(*params);
+  }
   transitions_thread_ = std::thread(&LearnerProcess::TransitionsLoop, this);
   episodes_thread_ = std::thread(&LearnerProcess::EpisodesLoop, this);
   status_thread_ = std::thread(&LearnerProcess::StatusLoop, this);
@@ -265,7 +283,7 @@ Status LearnerProcess::Run() {
     if (engine_->WaitForPendingUpdate(milliseconds(5))) {
       engine_->RunPendingUpdates(options_.max_updates_per_iteration);
     }
-    MaybePublishWeights();
+    if (!lockstep_) MaybePublishWeights();  // lockstep: the transitions thread publishes
     const auto now = Clock::now();
     engine_->ReissueStalledEvalRound(now);
     MaybePublishControl(now);

@@ -92,6 +92,8 @@ class LearnerProcess {
   void EpisodesLoop();
   void StatusLoop();
   void MaybePublishWeights();
+  // Writes one version on rqf/params; false (logged) when the write fails.
+  bool WriteWeights(const Params& params);
   void PublishControl(Control control);
   void MaybePublishControl(std::chrono::steady_clock::time_point now);
   void PublishHeartbeat(ProcessState state);
@@ -121,6 +123,7 @@ class LearnerProcess {
 
   // Main-loop state.
   bool weights_in_flight_ = false;
+  bool lockstep_ = false;  // learner.lockstep: weights are published by the transitions thread
   std::chrono::steady_clock::time_point weights_written_at_;
   Control last_control_;
   bool control_sent_ = false;

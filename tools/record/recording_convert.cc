@@ -141,6 +141,7 @@ recording::ControlState ToRecording(const Control& control) {
   request->set_pinned_version(control.eval_request().pinned_version());
   request->set_episodes(control.eval_request().episodes());
   out.set_stop(control.stop());
+  out.set_episode_reports(control.episode_reports());
   return out;
 }
 
@@ -178,6 +179,7 @@ StatusOr<Control> FromRecording(const recording::ControlState& control) {
   out.eval_request().pinned_version(control.eval_request().pinned_version());
   out.eval_request().episodes(control.eval_request().episodes());
   out.stop(control.stop());
+  out.episode_reports(control.episode_reports());
   return out;
 }
 

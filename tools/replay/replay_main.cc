@@ -15,7 +15,9 @@
 // not promise by itself (each topic is ordered, the two are not). Before an episode report that follows
 // transition batches, the replay waits until the learner's control state shows the env steps those batches
 // add up to (it runs the learner's own SampleValidator on them, so it knows which ones the learner accepts);
-// after a training episode report, until the learner's episode count has moved past it. With
+// after a training episode report, until the learner's episode count has moved past it; and before a batch that
+// follows episode reports, until the learner has taken them all (Control.episode_reports) -- an eval report
+// too, whose round may end a phase and apply a schedule event (a new graph) that the batch must see. With
 // learner.lockstep (updates run inside Ingest, by insert count) the learner then does exactly what the
 // offline replay does, and ends with the same weights hash.
 //
@@ -184,6 +186,8 @@ rqf::Status ReplayDds(const Flags& flags, const CLI::App& app, rqf::RecordingRea
       rqf::SampleExpectations{target_run, rqf::ConfigHash(header.config()), rqf::LearnerEngineOptions().shape});
   uint64_t expected_env_steps = 0, expected_episodes = 0;
   bool transitions_since_episode = false;
+  uint64_t expected_reports = 0;     // episode reports published (and those the learner had taken before) ...
+  bool reports_since_batch = false;  // ... which it must have taken before the next batch
   // Waits until the newest control state of the target run satisfies `done`.
   auto wait_for_learner = [&](const char* what, auto done) -> rqf::Status {
     const auto deadline = Clock::now() + seconds(flags.wait_s);
@@ -208,6 +212,7 @@ rqf::Status ReplayDds(const Flags& flags, const CLI::App& app, rqf::RecordingRea
     // A fresh learner starts from 0, a resumed one from its checkpoint.
     expected_env_steps = latest->global_env_steps();
     expected_episodes = latest->global_episodes();
+    expected_reports = latest->episode_reports();
   }
 
   const auto start = Clock::now();
@@ -228,6 +233,12 @@ rqf::Status ReplayDds(const Flags& flags, const CLI::App& app, rqf::RecordingRea
     if (record.has_transitions()) {
       RQF_ASSIGN_OR_RETURN(rqf::TransitionBatch batch, rqf::FromRecording(record.transitions()));
       if (batch.run_id() == header.run_id()) batch.run_id(target_run);
+      if (lockstep && reports_since_batch) {
+        RQF_RETURN_IF_ERROR(wait_for_learner("the episode reports before a batch", [&](const rqf::Control& c) {
+          return c.episode_reports() >= expected_reports;
+        }));
+        reports_since_batch = false;
+      }
       if (lockstep && !validator.Check(batch)) {
         expected_env_steps += batch.num_steps();
         transitions_since_episode = true;
@@ -245,6 +256,8 @@ rqf::Status ReplayDds(const Flags& flags, const CLI::App& app, rqf::RecordingRea
       }
       RQF_RETURN_IF_ERROR(WriteWithBackPressure(episodes.get(), report, flags));
       ++reports;
+      ++expected_reports;
+      reports_since_batch = true;
       if (lockstep && report.role() == rqf::kRoleTrain && rqf::CheckEpisodeReport(report, target_run).empty()) {
         ++expected_episodes;
         RQF_RETURN_IF_ERROR(wait_for_learner("a training episode", [&](const rqf::Control& c) {

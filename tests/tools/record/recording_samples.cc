@@ -122,6 +122,7 @@ Control MakeControl(uint32_t seed) {
   control.eval_request().pinned_version(seed * 5ull);
   control.eval_request().episodes(seed % 11);
   control.stop(seed % 5 == 4);
+  control.episode_reports(seed * 3ull + 1);
   return control;
 }
 
