@@ -87,11 +87,12 @@ TEST(ShippedConfigsTest, PaperIqfDiffersFromPaperRqfOnlyInAlgorithmAndName) {
 }
 
 // The stable configs are the scaled ones with the chosen stabiliser, one learner for all four (a fair
-// comparison): each differs from its scaled config only in the loss, its name and transport, SUM in its
+// comparison): each differs from its scaled config only in the loss and gamma, its name and transport, SUM in its
 // algorithm, and RQF_C0 in the graph after the malfunction, whose edges into the broken agent 0 are gone.
 TEST(ShippedConfigsTest, StableConfigsAreTheScaledOnesWithOneLearnerForAll) {
   const config::LearnerConfig rqf_learner = MustLoad("stable-rqf.textproto").learner();
   EXPECT_EQ(rqf_learner.loss(), config::LearnerConfig::HUBER);
+  EXPECT_DOUBLE_EQ(rqf_learner.gamma(), 0.95);
   for (const auto& [stable_name, scaled_name] :
        std::vector<std::pair<std::string, std::string>>{{"stable-rqf", "scaled-rqf"},
                                                         {"stable-iqf", "scaled-iqf"},
@@ -114,6 +115,24 @@ TEST(ShippedConfigsTest, StableConfigsAreTheScaledOnesWithOneLearnerForAll) {
     *stable.mutable_transport() = scaled.transport();
     EXPECT_EQ(stable.SerializeAsString(), scaled.SerializeAsString()) << stable_name;
   }
+}
+
+// The detection config is stable-rqf whose schedule breaks the leg with no graph event, the detector switching.
+TEST(ShippedConfigsTest, TheDetectConfigIsStableRqfWithTheGraphSwitchLeftToTheDetector) {
+  config::RunConfig detect = MustLoad("scaled-rqf-detect.textproto");
+  const config::RunConfig stable = MustLoad("stable-rqf.textproto");
+  EXPECT_TRUE(detect.detection().enabled());
+  EXPECT_EQ(detect.detection().graph_on_detection().preset(), config::GraphConfig::PAPER_AFTER);
+  EXPECT_FALSE(detect.detection().graph_on_detection().has_agent());
+  ASSERT_EQ(detect.schedule().event_size(), 1);
+  EXPECT_FALSE(detect.schedule().event(0).has_graph()) << "the detector, not the schedule, switches the graph";
+  EXPECT_EQ(detect.schedule().event(0).malfunction(0).SerializeAsString(),
+            stable.schedule().event(0).malfunction(0).SerializeAsString());
+  *detect.mutable_detection() = stable.detection();
+  *detect.mutable_schedule()->mutable_event(0)->mutable_graph() = stable.schedule().event(0).graph();
+  *detect.mutable_run() = stable.run();
+  *detect.mutable_transport() = stable.transport();
+  EXPECT_EQ(detect.SerializeAsString(), stable.SerializeAsString());
 }
 
 TEST(ShippedConfigsTest, SmokeIsSmallWithTheMalfunctionAndGraphSwitchMidway) {
