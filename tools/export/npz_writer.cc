@@ -35,26 +35,23 @@ uint32_t Crc32(const std::string& bytes) {
 }  // namespace
 
 void NpzWriter::Add(const std::string& name, const char* descr, const std::vector<int64_t>& shape, const void* data,
-                    size_t bytes) {
+                    size_t count, size_t element_size) {
+  int64_t n = 1;
+  for (int64_t d : shape) n *= d;
+  if (n != int64_t(count)) throw std::invalid_argument("NpzWriter: " + name + ": shape and size differ");
   std::string npy = NpyHeader(descr, shape);
-  npy.append(static_cast<const char*>(data), bytes);
+  npy.append(static_cast<const char*>(data), count * element_size);
   members_.push_back({name + ".npy", std::move(npy)});
 }
 
 void NpzWriter::AddFloat32(const std::string& name, const std::vector<int64_t>& shape,
                            const std::vector<float>& values) {
-  int64_t n = 1;
-  for (int64_t d : shape) n *= d;
-  if (n != int64_t(values.size())) throw std::invalid_argument("NpzWriter: " + name + ": shape and size differ");
-  Add(name, "<f4", shape, values.data(), values.size() * sizeof(float));
+  Add(name, "<f4", shape, values.data(), values.size(), sizeof(float));
 }
 
 void NpzWriter::AddInt64(const std::string& name, const std::vector<int64_t>& shape,
                          const std::vector<int64_t>& values) {
-  int64_t n = 1;
-  for (int64_t d : shape) n *= d;
-  if (n != int64_t(values.size())) throw std::invalid_argument("NpzWriter: " + name + ": shape and size differ");
-  Add(name, "<i8", shape, values.data(), values.size() * sizeof(int64_t));
+  Add(name, "<i8", shape, values.data(), values.size(), sizeof(int64_t));
 }
 
 // ZIP (APPNOTE 6.3): per member a local header and the stored bytes, then the central directory and its end

@@ -29,8 +29,9 @@ class NpzWriter {
     std::string name;  // with ".npy"
     std::string bytes;  // the .npy file
   };
+  // Throws std::invalid_argument when shape's product is not `count`.
   void Add(const std::string& name, const char* descr, const std::vector<int64_t>& shape, const void* data,
-           size_t bytes);
+           size_t count, size_t element_size);
   std::vector<Member> members_;
 };
 
