@@ -312,7 +312,6 @@ bool LearnerEngine::OnEpisode(const EpisodeReport& report) {
 
 void LearnerEngine::ApplyDetectionLocked(const MalfunctionWatch::GraphSwitch& graph_switch) {
   const Detection& d = graph_switch.detection;
-  ++detections_;
   DetectionRow row;
   row.global_episode = d.episode;
   row.alarm_episode = d.alarm_episode;

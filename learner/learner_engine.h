@@ -234,7 +234,6 @@ class LearnerEngine {
   std::chrono::steady_clock::time_point round_progress_at_{};
   std::optional<LearnerMetrics> metrics_;
   std::unique_ptr<MalfunctionWatch> watch_;  // with `detection` enabled; thread-safe itself
-  int64_t detections_ = 0;
   int64_t episode_reports_ = 0;  // every OnEpisode call, accepted or not (Control.episode_reports)
   int64_t global_episodes_ = 0;
   int64_t updates_base_ = 0;    // updates before a restore whose replay was not restored

@@ -83,14 +83,4 @@ std::optional<MalfunctionWatch::GraphSwitch> MalfunctionWatch::OnEpisode(int64_t
   return GraphSwitch{*detection, std::move(graph->first), std::move(graph->second)};
 }
 
-double MalfunctionWatch::statistic() const {
-  std::lock_guard<std::mutex> lock(mu_);
-  return detector_.statistic();
-}
-
-std::vector<double> MalfunctionWatch::evidence() const {
-  std::lock_guard<std::mutex> lock(mu_);
-  return detector_.evidence();
-}
-
 }  // namespace rqf

@@ -47,10 +47,6 @@ class MalfunctionWatch {
   // One finished training episode; the switch when the detector names an agent at it.
   std::optional<GraphSwitch> OnEpisode(int64_t global_episode, double team_return);
 
-  // The detector's CUSUM statistic and per-agent evidence now (for status and logs).
-  double statistic() const;
-  std::vector<double> evidence() const;
-
  private:
   MalfunctionWatch(const config::DetectionConfig& detection, const ReplayShape& shape)
       : graph_on_detection_(detection.graph_on_detection()),
