@@ -14,6 +14,7 @@ option(RQF_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer"
 option(RQF_BENCHMARKS "Build the benchmarks in tools/bench" ON)
 option(RQF_TESTS "Build the tests" ON)
 option(RQF_EXPORT "Build rqf-export (ONNX and NumPy export of a policy; needs libonnx-dev)" ON)
+option(RQF_RENDER "Build rqf-render (offscreen videos of greedy episodes; needs libegl-dev and FFmpeg's libav*-dev)" ON)
 option(RQF_OPENBLAS "Route Eigen's large matrix products to OpenBLAS (EIGEN_USE_BLAS); OFF uses Eigen's own kernels" ON)
 
 # -Wno-(maybe-)uninitialized: GCC 12 reports false positives inside its own AVX-512 intrinsics headers

@@ -8,11 +8,7 @@ EpisodeRunner::EpisodeRunner(AntEnv* env, ActingPolicy* policy, uint64_t seed, b
 
 std::optional<EpisodeSummary> EpisodeRunner::Step(const ExplorationOptions& exploration, bool greedy,
                                                   std::vector<Transition>* transitions) {
-  if (!in_episode_ || env_->episode_over()) {
-    env_->Reset();
-    current_ = EpisodeSummary{};
-    in_episode_ = true;
-  }
+  if (!in_episode_ || env_->episode_over()) BeginEpisode();
   const JointObservation& s = env_->observations();
   for (int j = 0; j < kNumAgents; ++j) {
     for (int k = 0; k < kObsDim; ++k) observations_(k, j) = s[j][k];
@@ -53,6 +49,13 @@ std::optional<EpisodeSummary> EpisodeRunner::Step(const ExplorationOptions& expl
   current_.flipped = result.upside_down;
   in_episode_ = false;
   return std::move(current_);
+}
+
+const JointObservation& EpisodeRunner::BeginEpisode() {
+  env_->Reset();
+  current_ = EpisodeSummary{};
+  in_episode_ = true;
+  return env_->observations();
 }
 
 EpisodeSummary EpisodeRunner::RunEpisode(const ExplorationOptions& exploration, bool greedy,

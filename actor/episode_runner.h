@@ -48,10 +48,16 @@ class EpisodeRunner {
   std::optional<EpisodeSummary> Step(const ExplorationOptions& exploration, bool greedy,
                                      std::vector<Transition>* transitions);
 
+  // Starts an episode now and returns s_0; Step starts one by itself when none is running. For callers that
+  // look at the initial state before the first step (a renderer).
+  const JointObservation& BeginEpisode();
+
   // Plays one whole episode (resetting first) and returns its summary.
   EpisodeSummary RunEpisode(const ExplorationOptions& exploration, bool greedy, std::vector<Transition>* transitions);
 
   bool in_episode() const { return in_episode_; }
+  // The running episode so far (its return, length and reward terms up to the last step).
+  const EpisodeSummary& current() const { return current_; }
   Rng& rng() { return rng_; }
 
  private:

@@ -21,6 +21,9 @@ packages=(
   # rqf-export: ONNX 1.12 (its protos on the same Protobuf 3.21, and its checker), zlib for .npz; the export
   # test checks the files with Python's onnx and PyTorch
   libonnx-dev zlib1g-dev python3-onnx
+  # rqf-render: an OpenGL context without a display (EGL on Mesa's surfaceless platform, software llvmpipe)
+  # and FFmpeg's libraries to encode H.264 / VP9 / GIF / PNG
+  libegl-dev libegl-mesa0 libgl1-mesa-dri libavcodec-dev libavformat-dev libavutil-dev libswscale-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
   # the PyTorch reference of the benchmark (with OpenBLAS), reports and plots

@@ -348,6 +348,7 @@ void LearnerEngine::AdvanceLocked() {
       if (final_test_for_event_ != event) {
         final_test_for_event_ = event;
         eval_.QueueFinalTest(global_episodes_, schedule_.phase());
+        phase_policy_due_ = schedule_.phase();
         spdlog::info("learner: end of phase {} at episode {}: final test before schedule event {}",
                      schedule_.phase(), global_episodes_, event);
         break;
@@ -618,8 +619,21 @@ Status LearnerEngine::FlushMetrics() {
 }
 
 Status LearnerEngine::MaybeCheckpoint() {
+  if (options_.run_dir.empty()) return Status::Ok();
+  int phase_policy = -1;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    std::swap(phase_policy, phase_policy_due_);
+  }
+  if (phase_policy >= 0) {
+    const std::filesystem::path dir = options_.run_dir / "checkpoints";
+    std::error_code ec;
+    std::filesystem::create_directories(dir, ec);
+    if (ec) return IoError("cannot create " + dir.string() + ": " + ec.message());
+    RQF_RETURN_IF_ERROR(SavePolicy(dir / fmt::format("phase-{}-final.binpb", phase_policy)));
+  }
   const int64_t every = config_.learner().checkpoint_every_updates();
-  if (every <= 0 || options_.run_dir.empty()) return Status::Ok();
+  if (every <= 0) return Status::Ok();
   {
     std::lock_guard<std::mutex> update_lock(update_mu_);
     if (limiter_.updates() - last_checkpoint_updates_ < every) return Status::Ok();
@@ -645,11 +659,10 @@ StatusOr<std::filesystem::path> LearnerEngine::WriteCheckpoint() {
   return file;
 }
 
-Status LearnerEngine::SaveCheckpoint(const std::filesystem::path& checkpoint_file) {
-  const CheckpointPaths paths = CheckpointPathsFor(checkpoint_file);
-  std::lock_guard<std::mutex> update_lock(update_mu_);
-  checkpoint::Checkpoint ckpt;
-  learner::LearnerSidecar sidecar;
+// REQUIRES: update_mu_ held (the weights, the replay and the update counters stand still).
+Status LearnerEngine::FillCheckpoint(checkpoint::Checkpoint* checkpoint, learner::LearnerSidecar* learner_sidecar) {
+  checkpoint::Checkpoint& ckpt = *checkpoint;
+  learner::LearnerSidecar& sidecar = *learner_sidecar;
   {
     std::lock_guard<std::mutex> lock(mu_);
     ckpt.set_format_version(kCheckpointFormatVersion);
@@ -701,6 +714,26 @@ Status LearnerEngine::SaveCheckpoint(const std::filesystem::path& checkpoint_fil
   ckpt.set_written_unix_ns(std::chrono::duration_cast<std::chrono::nanoseconds>(
                                std::chrono::system_clock::now().time_since_epoch())
                                .count());
+  return Status::Ok();
+}
+
+Status LearnerEngine::SavePolicy(const std::filesystem::path& policy_file) {
+  std::lock_guard<std::mutex> update_lock(update_mu_);
+  checkpoint::Checkpoint ckpt;
+  learner::LearnerSidecar sidecar;
+  RQF_RETURN_IF_ERROR(FillCheckpoint(&ckpt, &sidecar));
+  RQF_RETURN_IF_ERROR(WriteProtoFile(ckpt, policy_file));
+  spdlog::info("learner: policy {} ({} updates, {} episodes, weights version {})", policy_file.string(),
+               ckpt.counters().updates(), ckpt.counters().global_episodes(), ckpt.weights_version());
+  return Status::Ok();
+}
+
+Status LearnerEngine::SaveCheckpoint(const std::filesystem::path& checkpoint_file) {
+  const CheckpointPaths paths = CheckpointPathsFor(checkpoint_file);
+  std::lock_guard<std::mutex> update_lock(update_mu_);
+  checkpoint::Checkpoint ckpt;
+  learner::LearnerSidecar sidecar;
+  RQF_RETURN_IF_ERROR(FillCheckpoint(&ckpt, &sidecar));
   // The companions first, the checkpoint last: its presence commits the whole.
   if (options_.snapshot_replay) RQF_RETURN_IF_ERROR(ReplaySnapshot::Write(replay_, paths.replay));
   RQF_RETURN_IF_ERROR(WriteProtoFile(sidecar, paths.sidecar));

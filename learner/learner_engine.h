@@ -61,6 +61,12 @@
 #include "learner/sample_validator.h"
 
 namespace rqf {
+namespace checkpoint {
+class Checkpoint;
+}
+namespace learner {
+class LearnerSidecar;
+}
 
 struct LearnerEngineOptions {
   // The run's id: every sample must carry it, and Control/Params carry it. Required.
@@ -161,12 +167,19 @@ class LearnerEngine {
   LearnerStats Stats() const;
   bool done() const;
 
-  // Writes a checkpoint if learner.checkpoint_every_updates updates passed since the last one.
+  // Writes a checkpoint if learner.checkpoint_every_updates updates passed since the last one. At the end of a
+  // phase, once its final test is queued (training is frozen until the test is done), it also writes the
+  // tested policy to <run_dir>/checkpoints/phase-<P>-final.binpb: the checkpoint message without sidecar or
+  // replay, kept out of pruning, so that a finished run still holds its pre-malfunction policy (rqf-render
+  // --phase before, rqf-export).
   Status MaybeCheckpoint();
   // Writes a checkpoint into <run_dir>/checkpoints now (REQUIRES: run_dir set); returns its path.
   StatusOr<std::filesystem::path> WriteCheckpoint();
   // Writes a checkpoint to `checkpoint_file` (its sidecar and replay snapshot next to it).
   Status SaveCheckpoint(const std::filesystem::path& checkpoint_file);
+  // Writes the checkpoint message alone (config, counters, schedule state, weights) to `policy_file`: enough to
+  // act or export, not to resume.
+  Status SavePolicy(const std::filesystem::path& policy_file);
   // Continues from a checkpoint written by SaveCheckpoint. kFailedPrecondition if it belongs to another
   // run id or config hash or has other shapes; kDataLoss if a file is corrupt. REQUIRES: nothing has been
   // ingested yet. Metrics rows written after the checkpoint are dropped.
@@ -188,6 +201,9 @@ class LearnerEngine {
 
   // REQUIRES: update_mu_ held.
   void RunOneUpdateLocked();
+  // REQUIRES: update_mu_ held. The checkpoint message and the learner's sidecar as of now (flushes the
+  // metrics first, so that the CSVs hold every row the checkpoint counts).
+  Status FillCheckpoint(checkpoint::Checkpoint* checkpoint, learner::LearnerSidecar* sidecar);
   // REQUIRES: mu_ held. Applies due schedule events (or queues the final test that must come first),
   // queues the end-of-training test, and activates the next eval round.
   void AdvanceLocked();
@@ -241,6 +257,7 @@ class LearnerEngine {
   uint64_t published_version_ = 0;
   int64_t weights_published_ = 0;
   int final_test_for_event_ = -1;  // the event whose end-of-phase test has been queued
+  int phase_policy_due_ = -1;      // the phase whose final-test policy MaybeCheckpoint is to write, or -1
   bool end_test_queued_ = false;
   bool end_test_done_ = false;
   std::map<std::string, int64_t> episodes_rejected_;

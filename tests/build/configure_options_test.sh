@@ -9,7 +9,7 @@ source_dir=$1
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 failed=0
-for option in RQF_TESTS=OFF RQF_BENCHMARKS=OFF RQF_OPENBLAS=OFF RQF_NATIVE=OFF RQF_EXPORT=OFF; do
+for option in RQF_TESTS=OFF RQF_BENCHMARKS=OFF RQF_OPENBLAS=OFF RQF_NATIVE=OFF RQF_EXPORT=OFF RQF_RENDER=OFF; do
   dir="$work/${option%%=*}"
   if cmake -S "$source_dir" -B "$dir" -DCMAKE_BUILD_TYPE=Release "-D$option" > "$dir.log" 2>&1; then
     echo "configure -D$option: ok"

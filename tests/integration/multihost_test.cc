@@ -21,8 +21,10 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <memory>
 #include <optional>
+#include <regex>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -57,6 +59,17 @@ using transport::testing::ChildProcess;
 constexpr char kNamespacePrefix[] = "rqfmh";
 constexpr char kLearnerIp[] = "10.77.0.1";
 constexpr int kDiscoveryPort = 11811;
+
+// The float32 payload of one Params sample, from the line of the learner's log (run_dir/learner.log)
+// "RQF with 4 agents, 7302 parameters each": agents x parameters x 4 bytes; 0 when the line is not there.
+long long ParamsPayloadBytes(const std::filesystem::path& learner_log) {
+  std::ifstream in(learner_log);
+  const std::string log((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::regex line(R"((\d+) agents, (\d+) parameters each)");
+  std::smatch match;
+  if (!std::regex_search(log, match, line)) return 0;
+  return std::stoll(match[1].str()) * std::stoll(match[2].str()) * static_cast<long long>(sizeof(float));
+}
 
 std::string IpBinary() {
   for (const char* path : {"/usr/sbin/ip", "/sbin/ip", "/usr/bin/ip", "/bin/ip"}) {
@@ -298,12 +311,22 @@ class MultiHostTest : public ::testing::Test {
     EXPECT_EQ(JsonInt(learner_final, "env_steps"), steps_sent);
     EXPECT_GT(steps_sent, 0);
 
-    // The samples went over the links: each actor host received the weights (~117 KB for the smoke
-    // config's 2x64 network, 4 agents) dozens of times.
+    // The weights went over the links: every Params sample an actor applied arrived whole through its
+    // namespace's interface (no shared memory, checked above), so each host received at least one Params
+    // payload per applied version. How many versions an actor gets depends on how fast the machine ends
+    // the 80 episodes, so the bound counts what the actors applied rather than a fixed number of bytes.
+    const std::filesystem::path learner_log = run_dir_ / "run" / "learner.log";
+    const long long params_bytes = ParamsPayloadBytes(learner_log);
+    ASSERT_GT(params_bytes, 0) << learner_log << " does not give the agents' parameter count";
     const long long rx_a = topology_.ReceivedBytes(topology_.actor_a());
     const long long rx_b = topology_.ReceivedBytes(topology_.actor_b());
-    EXPECT_GT(rx_a, 1'000'000) << "namespace A received only " << rx_a << " bytes";
-    EXPECT_GT(rx_b, 1'000'000) << "namespace B received only " << rx_b << " bytes";
+    const long long applied_a = JsonInt(finals[0], "weights_applied").value_or(0) +
+                                JsonInt(finals[2], "weights_applied").value_or(0);
+    const long long applied_b = JsonInt(finals[1], "weights_applied").value_or(0);
+    EXPECT_GE(rx_a, applied_a * params_bytes)
+        << "namespace A received " << rx_a << " bytes for " << applied_a << " applied weights versions";
+    EXPECT_GE(rx_b, applied_b * params_bytes)
+        << "namespace B received " << rx_b << " bytes for " << applied_b << " applied weights versions";
 
     std::printf(
         "[ MEASURED ] %s: %.1f s from learner start to final line, %lld env steps (%.0f transitions/s); "

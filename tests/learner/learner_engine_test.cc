@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <filesystem>
@@ -278,6 +279,49 @@ TEST(LearnerEngineTest, PausesTrainingForTheFinalTestBeforeTheMalfunction) {
   EXPECT_EQ(engine->Stats().final_tests_done, 1);
   EXPECT_TRUE(engine->Stats().last_eval->request.final_test);
   EXPECT_EQ(engine->Stats().last_eval->request.phase, 0);
+}
+
+TEST(LearnerEngineTest, KeepsThePolicyOfEachPhasesFinalTestBesideThePrunedCheckpoints) {
+  const auto run_dir = TempRunDir("phase_policy");
+  auto engine = MakeEngine(SmallConfig(R"pb(
+                             evaluation { every_episodes: 0 final_test_episodes: 2 }
+                             schedule {
+                               event {
+                                 at_episode: 5
+                                 malfunction { agent: 0 mode: ZERO_ACTION }
+                               }
+                             }
+                           )pb"),
+                           run_dir);
+  ASSERT_TRUE(engine->MaybeWeights());
+  const auto stream = MakeStream(engine->config_hash(), 12, 3);  // 300 env steps and 2 training episodes
+  Feed(*engine, stream, 0, stream.size());
+  for (int e = 2; e < 5; ++e) ASSERT_TRUE(engine->OnEpisode(MakeTrainReport(0, 1.0f)));
+  ASSERT_TRUE(engine->Stats().training_paused);  // the end-of-phase test is queued
+  ASSERT_TRUE(engine->MaybeCheckpoint().ok());
+  const std::filesystem::path policy_file = run_dir / "checkpoints" / "phase-0-final.binpb";
+  checkpoint::Checkpoint policy;
+  ASSERT_TRUE(ReadProtoFile(policy_file, &policy).ok()) << policy_file;
+  EXPECT_EQ(policy.schedule().phase(), 0);
+  EXPECT_TRUE(policy.schedule().malfunctions_in_force().empty());
+  ASSERT_EQ(policy.agents_size(), int(engine->team().size()));
+  for (int j = 0; j < policy.agents_size(); ++j) {
+    const auto& tested = engine->team()[j].prediction.network().parameters();
+    const auto& kept = policy.agents(j).prediction();
+    ASSERT_EQ(kept.size(), tested.size());
+    EXPECT_TRUE(std::equal(kept.begin(), kept.end(), tested.data())) << "agent " << j;
+  }
+  // Written once per phase, and invisible to resuming and pruning: those see ckpt-*.binpb only.
+  std::filesystem::remove(policy_file);
+  ASSERT_TRUE(engine->MaybeCheckpoint().ok());
+  EXPECT_FALSE(std::filesystem::exists(policy_file));
+  ASSERT_TRUE(engine->SavePolicy(policy_file).ok());
+  auto written = engine->WriteCheckpoint();
+  ASSERT_TRUE(written.ok()) << written.status().ToString();
+  ASSERT_TRUE(PruneCheckpoints(run_dir / "checkpoints", 1).ok());
+  EXPECT_TRUE(std::filesystem::exists(policy_file));
+  EXPECT_EQ(LatestCheckpoint(run_dir / "checkpoints").value(), *written);
+  std::filesystem::remove_all(run_dir);
 }
 
 TEST(LearnerEngineTest, StopsAtTheTotalEpisodesAfterTheFinalTest) {

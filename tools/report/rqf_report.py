@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """rqf-report: from run directories to the paper's Fig. 2, Fig. 3 and Table I.
 
-  rqf-report --runs [LABEL=]DIR [[LABEL=]DIR ...] [--out DIR]
+  rqf-report --runs [LABEL=]DIR [[LABEL=]DIR ...] [--out DIR] [--videos]
 
 Runs are grouped by label and, within one, by seed (run.seed). A run's label is the LABEL given with it, else
 the grid name of an rqf-experiment run directory (<name>-seed<N>, e.g. rqf_c0-seed2 -> RQF_C0) where that
@@ -11,7 +11,8 @@ recovery.md + recovery.csv (the episodes each run took to regain its pre-malfunc
 learner.png + learner.csv (the learners' diagnostics: mean Q, |TD error|, loss, maximisation gap, c_j and
 greedy-action statistics against updates, and where a run diverged), and notes.txt (missing data: unfinished
 runs, fewer seeds than the paper's three, absent final tests; learner hyperparameters and stabilisers other
-than the paper's -- also repeated in table1.md and on stdout).
+than the paper's -- also repeated in table1.md and on stdout). With --videos, also videos/<label>-before.mp4 and
+-after.mp4: one greedy episode of each algorithm's best run per phase, rendered by rqf-render (videos.py).
 
 Exit codes: 0 written; 2 bad input (a directory that is not a run directory, two runs of the same
 algorithm and seed, no runs); 1 anything else.
@@ -21,7 +22,8 @@ import argparse
 import os
 import sys
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, HERE)
 
 from paper_settings import paper_setting_notes  # noqa: E402
 from paper_table import PAPER_RUNS, PAPER_TEST_EPISODES  # noqa: E402
@@ -62,6 +64,10 @@ def main(argv=None):
     parser = argparse.ArgumentParser(prog="rqf-report", description=__doc__.split("\n\n")[0])
     parser.add_argument("--runs", nargs="+", required=True, metavar="[LABEL=]DIR", help="run directories")
     parser.add_argument("--out", default=".", metavar="DIR", help="output directory (created if absent)")
+    parser.add_argument("--videos", action="store_true",
+                        help="also render one clip per algorithm and phase into OUT/videos (rqf-render)")
+    parser.add_argument("--render-binary", default=os.path.join(HERE, "..", "render", "rqf-render"),
+                        metavar="FILE", help="rqf-render, for --videos (default: the build tree's)")
     try:
         args = parser.parse_args(argv)
     except SystemExit as e:
@@ -104,6 +110,10 @@ def main(argv=None):
                 notes.append(f"{run.name}: no learner diagnostics in learner.png ({e})")
     if curves:
         write_learner_curves(curves, out("learner.png"), out("learner.csv"))
+    videos = []
+    if args.videos:
+        from videos import write_videos
+        videos = write_videos(groups, out("videos"), args.render_binary, notes)
     with open(out("notes.txt"), "w", encoding="utf-8") as f:
         f.write("\n".join(notes + fig3_notes) + "\n")
     for algorithm, runs_ in groups.items():
@@ -115,6 +125,8 @@ def main(argv=None):
     print(f"rqf-report: wrote fig2.png fig2.csv fig3.png table1.md table1.csv table1.png recovery.md recovery.csv "
           f"{'learner.png learner.csv ' if curves else ''}notes.txt to "
           f"{os.path.abspath(args.out)}")
+    for path in videos:
+        print(f"rqf-report: wrote {path}")
     return 0
 
 
