@@ -76,6 +76,7 @@ void PrintFinalLine(const rqf::ActorProcessSummary& s, const std::string& role) 
       .Add("weights_latency_ms_p50", s.weights_latency_ms_p50)
       .Add("weights_latency_ms_p99", s.weights_latency_ms_p99)
       .Add("weights_latency_ms_max", s.weights_latency_ms_max)
+      .Add("weights_gap_ms_max", s.weights_gap_ms_max)
       .Print();
 }
 

@@ -200,6 +200,16 @@ void ActorProcess::ParamsLoop() {
       if (IsForeignLocked(params[i].run_id())) continue;
       NoteLearnerLocked(metas[i].writer_id);
       const bool accepted = worker_->OfferWeights(params[i]).ok();
+      if (accepted) {
+        const auto now = Clock::now();
+        // From the second version on: the first comes at the learner's start, the second after its warm-up,
+        // and that wait is the schedule's, not the network's.
+        if (params_taken_ > 1) {
+          weights_gap_ms_max_ =
+              std::max(weights_gap_ms_max_, std::chrono::duration<double, std::milli>(now - last_params_at_).count());
+        }
+        last_params_at_ = now;
+      }
       // The first Params an actor takes was usually written before it joined (the topic keeps the newest
       // for late joiners): its age is not a delivery latency.
       if (accepted && params_taken_++ > 0 && metas[i].source_timestamp_ns > 0 &&
@@ -327,6 +337,7 @@ ActorProcessSummary ActorProcess::Summary() const {
   summary.weights_latency_ms_p50 = Quantile(weights_latency_ms_, 0.50);
   summary.weights_latency_ms_p99 = Quantile(weights_latency_ms_, 0.99);
   summary.weights_latency_ms_max = Quantile(weights_latency_ms_, 1.0);
+  summary.weights_gap_ms_max = weights_gap_ms_max_;
   summary.writes_refused = sink_->refused();
   summary.stopped_by_request = stopped_by_request_.load();
   return summary;

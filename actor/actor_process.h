@@ -71,6 +71,10 @@ struct ActorProcessSummary {
   double weights_latency_ms_p50 = 0;
   double weights_latency_ms_p99 = 0;
   double weights_latency_ms_max = 0;
+  // The longest time between two accepted Params (arrival to arrival) from the second on, in milliseconds: how
+  // long this actor went without new weights once training publishes (the first version comes at the
+  // learner's start, the second after its warm-up). 0 until three have arrived.
+  double weights_gap_ms_max = 0;
   bool stopped_by_request = false;  // a signal, not the learner's stop
 };
 
@@ -135,6 +139,8 @@ class ActorProcess {
   int64_t foreign_samples_ = 0;  // control or params of another run, ignored
   std::vector<double> weights_latency_ms_;  // one per accepted Params but the first (thousands at most)
   int64_t params_taken_ = 0;
+  std::chrono::steady_clock::time_point last_params_at_;  // arrival of the last accepted Params
+  double weights_gap_ms_max_ = 0;
   std::string run_id_;
   std::atomic<bool> stopped_by_request_{false};
 };

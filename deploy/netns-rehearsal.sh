@@ -12,6 +12,8 @@
 #   --set P=V      a config override, given to the learner and every actor alike
 #   --secure       DDS-Security: deploy/security/make-pki.sh makes the PKI and every process uses its
 #                  role's profile (simple discovery with the learner as initial peer, no discovery server)
+#   --secure-transport T  udp or tcp: the secure profiles' transport (make-pki.sh --transport)
+#   --secure-max-message-size B  the secure profiles' UDP maxMessageSize (make-pki.sh --max-message-size)
 #   --profile P    the DDS profile of the non-secure run (default multihost; a name or an XML path)
 #   --loss N       N % random loss each way on the actor links (tc netem, else nftables)
 #   --timeout S    give up after S seconds (default 600)
@@ -24,6 +26,7 @@ build=""
 config="$src/configs/smoke.textproto"
 sets=()
 secure=0
+secure_mms=()
 profile=multihost
 loss=0
 timeout_s=600
@@ -34,6 +37,8 @@ while [ $# -gt 0 ]; do
     --config) config="${2:?}"; shift 2 ;;
     --set) sets+=(--set "${2:?}"); shift 2 ;;
     --secure) secure=1; shift ;;
+    --secure-max-message-size) secure_mms+=(--max-message-size "${2:?}"); shift 2 ;;
+    --secure-transport) secure_mms+=(--transport "${2:?}"); shift 2 ;;
     --profile) profile="${2:?}"; shift 2 ;;
     --loss) loss="${2:?}"; shift 2 ;;
     --timeout) timeout_s="${2:?}"; shift 2 ;;
@@ -95,7 +100,7 @@ fi
 
 common=(--config "$config" "${sets[@]}" --dds-prefix rqf_rehearsal/)
 if [ "$secure" -eq 1 ]; then
-  "$here/security/make-pki.sh" "$work/pki" --learner-host 10.78.0.1 >/dev/null
+  "$here/security/make-pki.sh" "$work/pki" --learner-host 10.78.0.1 "${secure_mms[@]}" >/dev/null
   learner_dds=(--dds-profile "$work/pki/learner.xml")
   actor_dds=(--dds-profile "$work/pki/actor.xml")
 else
@@ -148,4 +153,6 @@ printf 'summary: secure=%d loss=%d%% learner env_steps=%s actors steps_sent=%s r
 printf '         weights latency p50/p99 ms: train-0 (A) %s / %s, train-1 (B) %s / %s\n' \
   "$(field "$t0" weights_latency_ms_p50)" "$(field "$t0" weights_latency_ms_p99)" \
   "$(field "$t1" weights_latency_ms_p50)" "$(field "$t1" weights_latency_ms_p99)"
+printf '         longest time without new weights ms: train-0 (A) %s, train-1 (B) %s; transitions lost (sent - inserted) %s\n' \
+  "$(field "$t0" weights_gap_ms_max)" "$(field "$t1" weights_gap_ms_max)" "$(( sent - ${env_steps:-0} ))"
 [ "$env_steps" = "$sent" ] || { echo "netns-rehearsal: the learner's env steps differ from what the actors sent" >&2; exit 1; }

@@ -31,15 +31,23 @@
 #                       host before deciding its role)
 #   --days N            validity of the certificates and permissions (default 365)
 #   --org NAME          the O= of every subject (default rqf)
+#   --transport T       udp (default) or tcp: the profiles' transport. tcp: the learner listens on
+#                       --tcp-port (default 5100) and every other role connects to it; TCP repairs a lost frame
+#                       by retransmitting that segment, where UDP loses the whole datagram it belonged to
+#   --max-message-size B  the UDP transport's maxMessageSize in the profiles (default 16384; the handshake
+#                       needs one message of ~4 KB, see transport_xml below)
 # The private keys are written mode 0600. Rerunning on the same OUTDIR replaces everything (a new CA).
 set -euo pipefail
 
-usage() { sed -n '2,33p' "$0"; }
+usage() { sed -n '2,38p' "$0"; }
 
 outdir=""
 learner_host="127.0.0.1"
 days=365
 org="rqf"
+max_message_size=16384
+transport=udp
+tcp_port=5100
 deny_roles=()
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -47,6 +55,9 @@ while [ $# -gt 0 ]; do
     --deny-role) deny_roles+=("${2:?--deny-role needs a name}"); shift 2 ;;
     --days) days="${2:?--days needs a number}"; shift 2 ;;
     --org) org="${2:?--org needs a name}"; shift 2 ;;
+    --max-message-size) max_message_size="${2:?--max-message-size needs a byte count}"; shift 2 ;;
+    --transport) transport="${2:?--transport needs udp or tcp}"; shift 2 ;;
+    --tcp-port) tcp_port="${2:?--tcp-port needs a port}"; shift 2 ;;
     -h|--help) usage; exit 0 ;;
     -*) echo "make-pki: unknown option '$1' (see --help)" >&2; exit 2 ;;
     *)
@@ -55,6 +66,13 @@ while [ $# -gt 0 ]; do
   esac
 done
 if [ -z "$outdir" ]; then usage >&2; exit 2; fi
+case "$transport" in udp|tcp) ;; *) echo "make-pki: --transport must be udp or tcp, got '$transport'" >&2; exit 2 ;; esac
+if ! [[ "$max_message_size" =~ ^[0-9]+$ ]] || [ "$max_message_size" -lt 1472 ]; then
+  echo "make-pki: --max-message-size must be a byte count >= 1472, got '$max_message_size'" >&2; exit 2
+fi
+if ! [[ "$tcp_port" =~ ^[0-9]+$ ]] || [ "$tcp_port" -lt 1 ] || [ "$tcp_port" -gt 65535 ]; then
+  echo "make-pki: --tcp-port must be 1..65535, got '$tcp_port'" >&2; exit 2
+fi
 if ! [[ "$learner_host" =~ ^[0-9]+\.[0-9]+\.[0-9]+\.[0-9]+$ ]]; then
   echo "make-pki: --learner-host must be an IPv4 address like 192.0.2.10, got '$learner_host'" >&2; exit 2
 fi
@@ -105,10 +123,17 @@ sign() {  # in.xml out.p7s
 }
 
 # --- governance ------------------------------------------------------------------------------------
+# Whole-message (RTPS) protection over UDP. Over TCP it is off: Fast DDS 2.9 with TCP and rtps_protection
+# ENCRYPT aborts the learner now and then (an assertion in SecurityManager::encode_rtps_message, 2 of 4
+# runs in network namespaces), so every submessage (discovery, liveliness, topic metadata) and every payload
+# is encrypted instead, and only the RTPS header (the participants' GUID prefixes) travels in clear.
+rtps_protection=ENCRYPT
+[ "$transport" = tcp ] && rtps_protection=NONE
 cat >"$outdir/governance.xml" <<EOF
 <?xml version="1.0" encoding="UTF-8"?>
 <!-- rqf domain governance: only authenticated participants whose permissions admit them join; all
-     traffic (discovery, liveliness, whole RTPS messages, topic metadata and data) is encrypted. -->
+     traffic (discovery, liveliness, topic metadata and data; whole RTPS messages: $rtps_protection) is
+     encrypted. -->
 <dds xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance"
      xsi:noNamespaceSchemaLocation="http://www.omg.org/spec/DDS-SECURITY/20170901/omg_shared_ca_governance.xsd">
   <domain_access_rules>
@@ -118,7 +143,7 @@ cat >"$outdir/governance.xml" <<EOF
       <enable_join_access_control>true</enable_join_access_control>
       <discovery_protection_kind>ENCRYPT</discovery_protection_kind>
       <liveliness_protection_kind>ENCRYPT</liveliness_protection_kind>
-      <rtps_protection_kind>ENCRYPT</rtps_protection_kind>
+      <rtps_protection_kind>$rtps_protection</rtps_protection_kind>
       <topic_access_rules>
         <topic_rule>
           <topic_expression>*</topic_expression>
@@ -202,19 +227,43 @@ security_properties() {  # role
   done
 }
 
-# UDP only, as deploy/profiles/multihost.xml, but with 16 KiB messages instead of 1472 bytes: the
+# UDP (the default): as deploy/profiles/multihost.xml, but with larger messages than 1472 bytes: the
 # authentication handshake carries the identity certificate and the signed permissions (~4 KB) in one
 # message that the builtin stateless writer cannot fragment, and with 1472 bytes Fast DDS fails it
-# ("Cannot serialize ParticipantGenericMessage") and no participant ever authenticates. Each 16 KiB
-# datagram is ~11 IP fragments on a 1500-byte MTU link: a lossy link costs more repairs than without
-# security.
-transport_xml() {
+# ("Cannot serialize ParticipantGenericMessage") and no participant ever authenticates. Measured in network
+# namespaces: 4,432 bytes (3 IP fragments on a 1500-byte MTU link) never authenticates, 5,912 (4 fragments)
+# does. Every datagram of that size is that many IP fragments, and one lost frame loses the datagram: a
+# lossy link costs more repairs than without security (16 KiB, the default: 12 fragments).
+# TCP (--transport tcp): see below.
+transport_xml() {  # role
+  if [ "$transport" = tcp ]; then
+    # TCP: the learner is the TCP server, every other participant a client of it. A message goes as one
+    # stream write, so neither the handshake nor the data needs IP fragmentation, and a lost frame costs
+    # the retransmission of one segment.
+    local listen=""
+    [ "$1" = learner ] && listen="<listening_ports><port>$tcp_port</port></listening_ports>"
+    cat <<EOF
+    <transport_descriptors>
+      <transport_descriptor>
+        <transport_id>rqf.secure.tcp</transport_id>
+        <type>TCPv4</type>
+        $listen
+        <enable_tcp_nodelay>true</enable_tcp_nodelay>
+        <keep_alive_frequency_ms>2000</keep_alive_frequency_ms>
+        <keep_alive_timeout_ms>10000</keep_alive_timeout_ms>
+        <sendBufferSize>16777216</sendBufferSize>
+        <receiveBufferSize>16777216</receiveBufferSize>
+      </transport_descriptor>
+    </transport_descriptors>
+EOF
+    return
+  fi
   cat <<EOF
     <transport_descriptors>
       <transport_descriptor>
         <transport_id>rqf.secure.udp</transport_id>
         <type>UDPv4</type>
-        <maxMessageSize>16384</maxMessageSize>
+        <maxMessageSize>$max_message_size</maxMessageSize>
         <sendBufferSize>16777216</sendBufferSize>
         <receiveBufferSize>16777216</receiveBufferSize>
       </transport_descriptor>
@@ -222,20 +271,41 @@ transport_xml() {
 EOF
 }
 
+initial_peers_xml() {  # role
+  if [ "$transport" = tcp ]; then
+    # The TCP clients connect to the learner's listening port; the learner (the server) needs no peer.
+    [ "$1" = learner ] && return
+    cat <<EOF
+          <!-- The learner's TCP port: every process connects there and discovery runs over that connection. -->
+          <initialPeersList>
+            <locator><tcpv4><address>$learner_host</address><physical_port>$tcp_port</physical_port></tcpv4></locator>
+          </initialPeersList>
+EOF
+    return
+  fi
+  cat <<EOF
+          <!-- The learner's host: every process announces itself there by unicast (the well-known
+               discovery ports of the domain); the learner answers at the address each one announces. -->
+          <initialPeersList>
+            <locator><udpv4><address>$learner_host</address></udpv4></locator>
+          </initialPeersList>
+EOF
+}
+
 make_client_profile() {  # role
   local role="$1"
   cat >"$outdir/$role.xml" <<EOF
 <?xml version="1.0" encoding="UTF-8" ?>
-<!-- rqf secure profile of role '$role' (made by deploy/security/make-pki.sh): UDP only, simple
+<!-- rqf secure profile of role '$role' (made by deploy/security/make-pki.sh): ${transport^^} only, simple
      discovery with the learner's host $learner_host as initial peer, DDS-Security with the files of
      $outdir. Use: --dds-profile $outdir/$role.xml, WITHOUT --discovery-server. -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
-$(transport_xml)
+$(transport_xml "$role")
     <participant profile_name="rqf.$role">
       <rtps>
         <useBuiltinTransports>false</useBuiltinTransports>
-        <userTransports><transport_id>rqf.secure.udp</transport_id></userTransports>
+        <userTransports><transport_id>rqf.secure.$transport</transport_id></userTransports>
         <sendSocketBufferSize>16777216</sendSocketBufferSize>
         <listenSocketBufferSize>16777216</listenSocketBufferSize>
         <builtin>
@@ -244,11 +314,7 @@ $(transport_xml)
             <leaseDuration><sec>10</sec></leaseDuration>
             <leaseAnnouncement><sec>2</sec></leaseAnnouncement>
           </discovery_config>
-          <!-- The learner's host: every process announces itself there by unicast (the well-known
-               discovery ports of the domain); the learner answers at the address each one announces. -->
-          <initialPeersList>
-            <locator><udpv4><address>$learner_host</address></udpv4></locator>
-          </initialPeersList>
+$(initial_peers_xml "$role")
         </builtin>
         <propertiesPolicy>
           <properties>

@@ -91,15 +91,22 @@ class SecurityTest : public ::testing::Test {
     return args;
   }
 
+  void RunEnrolledActorsAndIntruders(const std::vector<std::string>& transport_flags, const std::string& label);
+
   std::filesystem::path dir_;
   int domain_ = 0;
   std::string prefix_;
 };
 
-TEST_F(SecurityTest, EnrolledActorsTrainAndActorsWithoutCertificateOrPermissionsGetNothingIn) {
+// The enrolled learner and actors with the profiles make-pki.sh writes with `transport_flags`, and the three
+// intruders over the same transport. `label` names the [ MEASURED ] lines.
+void SecurityTest::RunEnrolledActorsAndIntruders(const std::vector<std::string>& transport_flags,
+                                                 const std::string& label) {
   std::string log;
-  ASSERT_TRUE(MakePki("pki", {"--deny-role", "intruder"}, &log)) << log;
-  ASSERT_TRUE(MakePki("rogue", {}, &log)) << log;
+  std::vector<std::string> pki_flags = transport_flags;
+  pki_flags.insert(pki_flags.end(), {"--deny-role", "intruder"});
+  ASSERT_TRUE(MakePki("pki", pki_flags, &log)) << log;
+  ASSERT_TRUE(MakePki("rogue", transport_flags, &log)) << log;
   const std::string pki = (dir_ / "pki").string();
   const std::string rogue = (dir_ / "rogue").string();
 
@@ -140,7 +147,7 @@ TEST_F(SecurityTest, EnrolledActorsTrainAndActorsWithoutCertificateOrPermissions
   const double run_s = std::chrono::duration<double>(Clock::now() - start).count();
   ASSERT_NE(learner_final, "") << "the secure smoke run did not finish in 240 s";
   EXPECT_EQ(learner.Wait(seconds(30)), 0);
-  std::printf("[ MEASURED ] secure learner: %s\n", learner_final.c_str());
+  std::printf("[ MEASURED ] %s learner: %s\n", label.c_str(), learner_final.c_str());
 
   long long steps_sent = 0;
   std::vector<std::string> finals;
@@ -150,7 +157,7 @@ TEST_F(SecurityTest, EnrolledActorsTrainAndActorsWithoutCertificateOrPermissions
     ASSERT_NE(line, "") << "an enrolled actor printed no final line:\n" << actor->output();
     EXPECT_EQ(JsonBool(line, "stopped_by_request"), false) << line;
     EXPECT_GT(JsonInt(line, "weights_applied").value_or(0), 0) << line;
-    std::printf("[ MEASURED ] secure actor: %s\n", line.c_str());
+    std::printf("[ MEASURED ] %s actor: %s\n", label.c_str(), line.c_str());
     steps_sent += JsonInt(line, "steps_sent").value_or(0);
     finals.push_back(line);
   }
@@ -181,11 +188,15 @@ TEST_F(SecurityTest, EnrolledActorsTrainAndActorsWithoutCertificateOrPermissions
     }
   }
   std::printf(
-      "[ MEASURED ] secure smoke run: %.1f s from learner start to final line, %lld env steps (%.0f "
+      "[ MEASURED ] %s smoke run: %.1f s from learner start to final line, %lld env steps (%.0f "
       "transitions/s); weights latency at train actor 0 p50 %.2f ms, p99 %.2f ms\n",
-      run_s, steps_sent, double(steps_sent) / run_s,
+      label.c_str(), run_s, steps_sent, double(steps_sent) / run_s,
       JsonNumber(finals[0], "weights_latency_ms_p50").value_or(-1),
       JsonNumber(finals[0], "weights_latency_ms_p99").value_or(-1));
+}
+
+TEST_F(SecurityTest, EnrolledActorsTrainAndActorsWithoutCertificateOrPermissionsGetNothingIn) {
+  RunEnrolledActorsAndIntruders({}, "secure");
 }
 
 // An actor whose permissions admit it to no domain is refused its participant by Fast DDS's access control
@@ -219,10 +230,13 @@ std::string EditedProfile(const std::filesystem::path& dir, const std::string& f
 TEST_F(SecurityTest, ProfilesOfMakePkiAndThePlainProfilesPassThePreflightCheck) {
   std::string log;
   ASSERT_TRUE(MakePki("pki", {}, &log)) << log;
-  for (const char* role : {"learner", "actor", "recorder"}) {
-    const transport::TransportStatus status =
-        transport::CheckSecurityProfile((dir_ / "pki" / (std::string(role) + ".xml")).string());
-    EXPECT_TRUE(status.ok()) << role << ": " << status.ToString();
+  ASSERT_TRUE(MakePki("pki-tcp", {"--transport", "tcp"}, &log)) << log;
+  for (const char* pki : {"pki", "pki-tcp"}) {
+    for (const char* role : {"learner", "actor", "recorder"}) {
+      const transport::TransportStatus status =
+          transport::CheckSecurityProfile((dir_ / pki / (std::string(role) + ".xml")).string());
+      EXPECT_TRUE(status.ok()) << pki << "/" << role << ": " << status.ToString();
+    }
   }
   const transport::TransportStatus plain =
       transport::CheckSecurityProfile(std::string(RQF_SOURCE_DIR) + "/deploy/profiles/multihost.xml");

@@ -44,7 +44,8 @@ StatusOr<std::unique_ptr<AntRenderer>> AntRenderer::Create(const AntModel& ant, 
   r->camera_.azimuth = cam.azimuth;
   r->camera_.elevation = cam.elevation;
   mjr_defaultContext(&r->context_);
-  mjr_makeContext(r->model_, &r->context_, mjFONTSCALE_150);
+  // The caption's font: MuJoCo's 150% font fills a 640-pixel-wide frame's top third; smaller frames get 100%.
+  mjr_makeContext(r->model_, &r->context_, options.width >= 800 ? mjFONTSCALE_150 : mjFONTSCALE_100);
   mjr_setBuffer(mjFB_OFFSCREEN, &r->context_);
   if (r->context_.currentBuffer != mjFB_OFFSCREEN) {
     return FailedPreconditionError("MuJoCo could not use its offscreen framebuffer (no framebuffer objects?)");

@@ -94,7 +94,7 @@ StatusOr<std::vector<RenderedEpisode>> PlayGreedyEpisodes(const RolloutSegment& 
       for (;;) {
         const double t = double(episode.frames) / fps;
         if (inclusive ? t > until + 1e-9 : t >= until - 1e-9) return Status::Ok();
-        const std::string caption = fmt::format("{}\nepisode {} of {}, step {}\nreturn so far {:.1f}\n{}",
+        const std::string caption = fmt::format("{}\nepisode {} of {}, step {}, return so far {:.1f}\n{}",
                                                 segment.title, e + 1, segment.episodes, step, shown_return,
                                                 broken_line);
         renderer->Render(*env.data(), caption, &frame);

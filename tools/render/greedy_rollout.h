@@ -36,7 +36,7 @@ std::array<MalfunctionSpec, kNumAgents> MalfunctionsOfPhase(const config::RunCon
 struct RolloutSegment {
   const checkpoint::Checkpoint* policy = nullptr;  // its config and its agents' prediction weights
   std::array<MalfunctionSpec, kNumAgents> malfunctions{};
-  std::string title;   // first caption line, e.g. "RQF, after the malfunction (update 73500)"
+  std::string title;   // first caption line(s), e.g. "RQF, after the malfunction"
   int episodes = 1;
   uint64_t seed = 1;   // of the env's resets and of the maximiser's random search
 };

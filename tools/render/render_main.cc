@@ -106,9 +106,9 @@ StatusOr<std::vector<Segment>> PlanSegments(const Flags& flags) {
 
 std::string Title(const Segment& segment) {
   const auto& config = segment.policy.config();
-  return fmt::format("{}, {} the malfunction (update {}, episode {})",
+  return fmt::format("{}, {} the malfunction\npolicy of training episode {}, update {}",
                      config::LearnerConfig::Algorithm_Name(config.learner().algorithm()), segment.phase,
-                     segment.policy.counters().updates(), segment.policy.counters().global_episodes());
+                     segment.policy.counters().global_episodes(), segment.policy.counters().updates());
 }
 
 Status Main(const Flags& flags) {
