@@ -20,6 +20,7 @@
 #include <fmt/core.h>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <memory>
 #include <optional>
@@ -164,8 +165,10 @@ Status Main(const Flags& flags) {
     rollout.title = Title(segment);
     rollout.episodes = flags.episodes;
     rollout.seed = flags.seed;
-    spdlog::info("rqf-render: {} ({}), {} episode(s), seed {}", rollout.title, segment.source.string(),
-                 flags.episodes, flags.seed);
+    std::string one_line = rollout.title;
+    std::replace(one_line.begin(), one_line.end(), '\n', ';');
+    spdlog::info("rqf-render: {} ({}), {} episode(s), seed {}", one_line, segment.source.string(), flags.episodes,
+                 flags.seed);
     RQF_ASSIGN_OR_RETURN(auto rendered, PlayGreedyEpisodes(rollout, model, renderer.get(), flags.fps, sink));
     RQF_ASSIGN_OR_RETURN(auto replayed, PlayGreedyEpisodes(rollout, model, nullptr, flags.fps, nullptr));
     for (size_t e = 0; e < rendered.size(); ++e) {
