@@ -253,8 +253,9 @@ TEST(LearnerEngineTest, RequestsEvalRoundsOnScheduleWithAPinnedVersionAndAggrega
   std::filesystem::remove_all(run_dir);
 }
 
-TEST(LearnerEngineTest, PausesTrainingForTheFinalTestBeforeTheMalfunction) {
-  auto engine = MakeEngine(SmallConfig(R"pb(
+// Agent 0 breaks at episode 5, after a final test of 2 episodes; no periodic evaluation.
+config::RunConfig FinalTestThenMalfunctionAtEpisode5() {
+  return SmallConfig(R"pb(
     evaluation { every_episodes: 0 final_test_episodes: 2 }
     schedule {
       event {
@@ -262,7 +263,11 @@ TEST(LearnerEngineTest, PausesTrainingForTheFinalTestBeforeTheMalfunction) {
         malfunction { agent: 0 mode: ZERO_ACTION }
       }
     }
-  )pb"));
+  )pb");
+}
+
+TEST(LearnerEngineTest, PausesTrainingForTheFinalTestBeforeTheMalfunction) {
+  auto engine = MakeEngine(FinalTestThenMalfunctionAtEpisode5());
   ASSERT_TRUE(engine->MaybeWeights());
   for (int e = 0; e < 5; ++e) ASSERT_TRUE(engine->OnEpisode(MakeTrainReport(0, 1.0f)));
   Control control = engine->ControlState();
@@ -283,16 +288,7 @@ TEST(LearnerEngineTest, PausesTrainingForTheFinalTestBeforeTheMalfunction) {
 
 TEST(LearnerEngineTest, KeepsThePolicyOfEachPhasesFinalTestBesideThePrunedCheckpoints) {
   const auto run_dir = TempRunDir("phase_policy");
-  auto engine = MakeEngine(SmallConfig(R"pb(
-                             evaluation { every_episodes: 0 final_test_episodes: 2 }
-                             schedule {
-                               event {
-                                 at_episode: 5
-                                 malfunction { agent: 0 mode: ZERO_ACTION }
-                               }
-                             }
-                           )pb"),
-                           run_dir);
+  auto engine = MakeEngine(FinalTestThenMalfunctionAtEpisode5(), run_dir);
   ASSERT_TRUE(engine->MaybeWeights());
   const auto stream = MakeStream(engine->config_hash(), 12, 3);  // 300 env steps and 2 training episodes
   Feed(*engine, stream, 0, stream.size());
