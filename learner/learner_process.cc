@@ -84,10 +84,25 @@ StatusOr<std::unique_ptr<LearnerProcess>> LearnerProcess::Create(
 
 LearnerProcess::~LearnerProcess() { StopReaders(); }
 
+// The reader loops end once readers_stop_ is set and the DDS reader holds nothing more (or after
+// shutdown_timeout of draining, against a writer that never stops): what the actors wrote before they saw the
+// final control state is still taken and counted, not left in the reader's queue.
+bool LearnerProcess::ReaderDone(bool queue_empty, std::optional<Clock::time_point>* drain_deadline) const {
+  if (!readers_stop_.load()) return false;
+  if (!*drain_deadline) *drain_deadline = Clock::now() + options_.shutdown_timeout;
+  return queue_empty || Clock::now() >= **drain_deadline;
+}
+
 void LearnerProcess::TransitionsLoop() {
   std::vector<TransitionBatch> batches;
-  while (!readers_stop_.load()) {
-    if (!transitions_->Take(size_t(options_.max_batches_per_take), milliseconds(50), &batches).ok()) continue;
+  std::optional<Clock::time_point> drain_deadline;
+  for (;;) {
+    const bool stopping = readers_stop_.load();
+    const bool took =
+        transitions_->Take(size_t(options_.max_batches_per_take), milliseconds(stopping ? 0 : 50), &batches).ok();
+    const bool empty = !took || batches.empty();
+    if (ReaderDone(empty, &drain_deadline)) return;
+    if (empty) continue;
     for (const TransitionBatch& batch : batches) {
       // Rejections are counted and logged (throttled) by the engine.
       (void)engine_->Ingest(batch);
@@ -104,8 +119,12 @@ void LearnerProcess::TransitionsLoop() {
 
 void LearnerProcess::EpisodesLoop() {
   std::vector<EpisodeReport> reports;
-  while (!readers_stop_.load()) {
-    if (!episodes_->Take(256, milliseconds(50), &reports).ok()) continue;
+  std::optional<Clock::time_point> drain_deadline;
+  for (;;) {
+    const bool stopping = readers_stop_.load();
+    const bool empty = !episodes_->Take(256, milliseconds(stopping ? 0 : 50), &reports).ok() || reports.empty();
+    if (ReaderDone(empty, &drain_deadline)) return;
+    if (empty) continue;
     for (const EpisodeReport& report : reports) {
       episodes_received_.fetch_add(1);
       if (!engine_->OnEpisode(report)) episodes_rejected_.fetch_add(1);

@@ -9,7 +9,7 @@
 //   stall the learner); ControlState -> rqf/control (when it changed, and every control_period);
 //   heartbeats on rqf/status; MaybeCheckpoint; a progress log line every log_period.
 //   end (engine done or a stop request): the final control state with stop = true, the reader threads
-//   stopped, a checkpoint, metrics flushed.
+//   drained of what DDS already holds and stopped, a checkpoint, metrics flushed.
 //
 // Thread safety: Run() once, from one thread; RequestStop() from any thread (not from a signal handler:
 // main polls a signal flag and forwards it).
@@ -21,6 +21,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 
@@ -88,6 +89,8 @@ class LearnerProcess {
   LearnerProcess(LearnerEngine* engine, const LearnerProcessOptions& options)
       : engine_(engine), options_(options) {}
 
+  // True when a reader loop should end: stopping, and its queue is empty or the drain's deadline passed.
+  bool ReaderDone(bool queue_empty, std::optional<std::chrono::steady_clock::time_point>* drain_deadline) const;
   void TransitionsLoop();
   void EpisodesLoop();
   void StatusLoop();
