@@ -105,11 +105,11 @@ void AntRenderer::Render(const mjData& data, const std::string& caption, RgbFram
   frame->width = options_.width;
   frame->height = options_.height;
   frame->rgb.resize(size_t(options_.width) * options_.height * 3);
-  std::vector<unsigned char> bottom_up(frame->rgb.size());
-  mjr_readPixels(bottom_up.data(), nullptr, viewport, &context_);
+  bottom_up_.resize(frame->rgb.size());
+  mjr_readPixels(bottom_up_.data(), nullptr, viewport, &context_);
   const size_t row_bytes = size_t(options_.width) * 3;
   for (int y = 0; y < options_.height; ++y) {
-    std::copy_n(bottom_up.data() + size_t(options_.height - 1 - y) * row_bytes, row_bytes, frame->row(y));
+    std::copy_n(bottom_up_.data() + size_t(options_.height - 1 - y) * row_bytes, row_bytes, frame->row(y));
   }
 }
 

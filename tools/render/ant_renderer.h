@@ -74,7 +74,8 @@ class AntRenderer {
   mjvPerturb perturb_;
   mjrContext context_;
   std::array<bool, kNumAgents> broken_{};
-  std::vector<int> leg_of_body_;  // body id -> the agent whose leg it is part of, or -1
+  std::vector<int> leg_of_body_;
+  std::vector<unsigned char> bottom_up_;  // mjr_readPixels' rows, bottom row first; reused frame to frame  // body id -> the agent whose leg it is part of, or -1
 };
 
 }  // namespace rqf

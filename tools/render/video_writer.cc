@@ -75,7 +75,7 @@ struct VideoWriter::Impl {
   std::unique_ptr<SwsContext, SwsDeleter> sws;
   AVStream* stream = nullptr;
   int source_width = 0, source_height = 0;  // of the frames sws converts
-  bool header_written = false, closed = false;
+  bool closed = false;
   VideoOptions options;
 
   ~Impl() {
@@ -155,7 +155,6 @@ StatusOr<std::unique_ptr<VideoWriter>> VideoWriter::Open(const std::filesystem::
   if (int rc = avformat_write_header(impl->format, nullptr); rc < 0) {
     return IoError(fmt::format("writing the header of {}: {}", path.string(), AvError(rc)));
   }
-  impl->header_written = true;
   impl->frame.reset(av_frame_alloc());
   impl->frame->format = c->pix_fmt;
   impl->frame->width = c->width;
