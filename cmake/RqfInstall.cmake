@@ -5,7 +5,7 @@
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 
-foreach(program rqf-learner rqf-actor rqf-launch rqf-train rqf-record rqf-replay rqf-detect-eval rqf-export rqf-render)
+foreach(program rqf-learner rqf-actor rqf-launch rqf-train rqf-record rqf-replay rqf-ctl rqf-detect-eval rqf-export rqf-render)
   if(TARGET ${program})
     install(TARGETS ${program} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
   endif()

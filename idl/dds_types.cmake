@@ -6,7 +6,7 @@ find_package(fastcdr REQUIRED)
 find_package(fastrtps REQUIRED)
 find_program(RQF_FASTDDSGEN fastddsgen REQUIRED)
 
-set(rqf_idl_files transition_batch episode_report params control status)
+set(rqf_idl_files transition_batch episode_report params control status command)
 set(rqf_idl_out ${PROJECT_BINARY_DIR}/idl)
 set(rqf_idl_sources)
 foreach(name ${rqf_idl_files})

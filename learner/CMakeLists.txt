@@ -28,6 +28,7 @@ add_library(rqf_learner_engine STATIC
   learner_metrics.cc
   malfunction_detector.cc
   malfunction_watch.cc
+  operator_command.cc
   log_throttle.cc
   replay_snapshot.cc
   round_statistics.cc

@@ -83,6 +83,15 @@ void ExperimentSchedule::ApplyNextEvent() {
   ++next_event_;
 }
 
+void ExperimentSchedule::ChangeMalfunction(const config::MalfunctionConfig& malfunction) {
+  if (malfunction.active()) {
+    malfunctions_[malfunction.agent()] = malfunction;
+  } else {
+    malfunctions_.erase(malfunction.agent());
+  }
+  ++phase_;
+}
+
 Status ExperimentSchedule::Restore(int next_event, int phase,
                                    const std::vector<config::MalfunctionConfig>& malfunctions,
                                    const RelationalGraph& graph) {

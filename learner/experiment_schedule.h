@@ -48,6 +48,10 @@ class ExperimentSchedule {
   // event's graph replaces it in turn.
   void ReplaceGraph(RelationalGraph graph) { graph_ = std::move(graph); }
 
+  // Starts (active) or repairs one agent's malfunction from outside the schedule (an operator's rqf-ctl command):
+  // like an event of that one malfunction, it begins the next phase. REQUIRES: the agent is in the team.
+  void ChangeMalfunction(const config::MalfunctionConfig& malfunction);
+
   // The graph in force (the initial one until an event replaces it).
   const RelationalGraph& graph() const { return graph_; }
   // Malfunctions in force, by agent.

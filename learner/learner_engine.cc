@@ -11,6 +11,7 @@
 #include <spdlog/spdlog.h>
 
 #include "common/config/config_hash.h"
+#include "common/process/json_line.h"
 #include "learner/learner_checkpoint.h"
 #include "learner/replay_snapshot.h"
 
@@ -85,9 +86,8 @@ uint8_t WireMalfunctionMode(config::MalfunctionConfig::Mode mode) {
       return kMalfunctionLockedJoint;
     case config::MalfunctionConfig::NOISY:
       return kMalfunctionActionNoise;
-    // control.idl has no constant for INVERTED yet; its config value (4) travels as is.
     case config::MalfunctionConfig::INVERTED:
-      return 4;
+      return kMalfunctionInverted;
   }
   return kMalfunctionNone;
 }
@@ -335,7 +335,174 @@ void LearnerEngine::ApplyDetectionLocked(const MalfunctionWatch::GraphSwitch& gr
                                       : " (scheduled: agent " + row.true_agent + " " + row.true_mode + ")");
   schedule_.ReplaceGraph(graph_switch.graph);
   RefreshUpdateGraphLocked();
+  ++detections_;
+  last_detected_agent_ = d.agent;
   if (metrics_) ReportMetricsError(metrics_->AppendDetection(row));
+}
+
+CommandReply LearnerEngine::ApplyCommand(const OperatorCommand& command) {
+  CommandReply reply;
+  reply.run_id(options_.run_id);
+  reply.command_id(command.command_id());
+  StatusOr<OperatorRequest> request = ParseOperatorCommand(command, options_.run_id, options_.shape.num_agents);
+  const CommandReply* first = nullptr;
+  if (request.ok()) {
+    std::lock_guard<std::mutex> lock(mu_);
+    first = commands_.Find(command.command_id());
+  }
+  // A checkpoint is written before mu_ is taken: WriteCheckpoint takes the update lock, which comes first.
+  StatusOr<std::filesystem::path> checkpoint = FailedPreconditionError("no checkpoint was asked for");
+  if (request.ok() && first == nullptr && request->kind == OperatorRequest::Kind::kCheckpoint) {
+    checkpoint = options_.run_dir.empty()
+                     ? StatusOr<std::filesystem::path>(FailedPreconditionError("the learner has no run directory"))
+                     : WriteCheckpoint();
+  }
+
+  std::lock_guard<std::mutex> lock(mu_);
+  if (!request.ok()) {
+    reply.result(kReplyRejected);
+    reply.message(request.status().message());
+  } else if (first != nullptr) {
+    reply.result(kReplyDuplicate);
+    reply.message(first->message());
+  } else if (request->kind == OperatorRequest::Kind::kCheckpoint) {
+    reply.result(checkpoint.ok() ? kReplyApplied : kReplyFailed);
+    reply.message(checkpoint.ok() ? "checkpoint " + checkpoint->string()
+                                  : "checkpoint failed: " + checkpoint.status().ToString());
+  } else {
+    reply.result(kReplyApplied);
+    reply.message(ApplyRequestLocked(*request));
+  }
+  reply.status_json(StatusJsonLocked());
+  // A rejected command changed nothing, so there is nothing to protect from a repeat.
+  if (reply.result() == kReplyApplied || reply.result() == kReplyFailed) commands_.Remember(reply);
+
+  const char* result = reply.result() == kReplyApplied     ? "applied"
+                       : reply.result() == kReplyDuplicate ? "duplicate"
+                       : reply.result() == kReplyFailed    ? "failed"
+                                                           : "rejected";
+  const std::string text = fmt::format("learner: episode {}: operator '{}' command {} ({}) {}: {}", global_episodes_,
+                                       command.operator_name(), command.command_id(), CommandKindName(command.kind()),
+                                       result, reply.message());
+  if (reply.result() == kReplyRejected || reply.result() == kReplyFailed) {
+    spdlog::error(text);
+  } else if (command.kind() == kCommandStatus || reply.result() == kReplyDuplicate) {
+    spdlog::info(text);
+  } else {
+    spdlog::warn(text);  // the run changes course: as visible as a detection
+  }
+  if (metrics_) {
+    EventRow row;
+    row.global_episode = global_episodes_;
+    row.env_steps = env_steps_base_ + limiter_.inserted();
+    row.updates = TotalUpdatesLocked();
+    row.command_id = command.command_id();
+    row.operator_name = command.operator_name();
+    row.kind = std::string(CommandKindName(command.kind()));
+    row.request = request.ok() ? request->Describe() : "";
+    row.result = result;
+    row.message = reply.message();
+    ReportMetricsError(metrics_->AppendEvent(row));
+  }
+  return reply;
+}
+
+std::string LearnerEngine::ApplyRequestLocked(const OperatorRequest& request) {
+  switch (request.kind) {
+    case OperatorRequest::Kind::kStatus:
+      return "status";
+    case OperatorRequest::Kind::kMalfunction:
+    case OperatorRequest::Kind::kRepair:
+      schedule_.ChangeMalfunction(request.malfunction);
+      eval_.Activate(published_version_, schedule_.phase());
+      return request.Describe() + fmt::format(" (phase {} begins; actors apply it from their next episode)",
+                                              schedule_.phase());
+    case OperatorRequest::Kind::kGraph: {
+      schedule_.ReplaceGraph(*request.graph);
+      RefreshUpdateGraphLocked();
+      std::string text = request.Describe() + ": " + request.graph->ToString();
+      if (algorithm_ == config::LearnerConfig::SUM) text += " (SUM's update keeps the identity graph)";
+      return text;
+    }
+    case OperatorRequest::Kind::kPause:
+      operator_paused_ = true;
+      return "pause: the train actors get no insert credit until resume";
+    case OperatorRequest::Kind::kResume: {
+      const bool was = operator_paused_;
+      operator_paused_ = false;
+      return was ? "resume: the train actors get insert credit again" : "resume: the run was not paused";
+    }
+    case OperatorRequest::Kind::kStop:
+      return "stop: the learner stops the run (a final checkpoint; resumable)";
+    case OperatorRequest::Kind::kCheckpoint:
+      break;  // ApplyCommand writes it
+  }
+  return request.Describe();
+}
+
+std::string LearnerEngine::StatusJson() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return StatusJsonLocked();
+}
+
+std::string LearnerEngine::StatusJsonLocked() const {
+  const bool done = DoneLocked();
+  const char* control_phase = done ? "done"
+                              : TotalUpdatesLocked() == 0 && limiter_.inserted() < config_.learner().warmup_env_steps()
+                                  ? "warmup"
+                                  : "training";
+  std::string edges = "[";
+  for (const RelationalEdge& edge : update_graph_.edges()) {
+    edges += fmt::format("{}[{},{},{:g}]", edges.size() > 1 ? "," : "", edge.from, edge.to, edge.weight);
+  }
+  edges += "]";
+  std::string team_weights = "[";
+  for (double c : update_graph_.team_weights()) team_weights += fmt::format("{}{:g}", team_weights.size() > 1 ? "," : "", c);
+  team_weights += "]";
+  std::string malfunctions = "[";
+  for (const auto& [agent, m] : schedule_.malfunctions()) {
+    JsonLine entry;
+    entry.Add("agent", agent).Add("mode", config::MalfunctionConfig::Mode_Name(m.mode()));
+    if (m.mode() == config::MalfunctionConfig::NOISY) entry.Add("sigma", m.sigma());
+    malfunctions += (malfunctions.size() > 1 ? "," : "") + entry.str();
+  }
+  malfunctions += "]";
+  JsonLine detection;
+  detection.Add("enabled", watch_ != nullptr).Add("detections", detections_);
+  if (last_detected_agent_ >= 0) {
+    detection.Add("last_agent", last_detected_agent_);
+  } else {
+    detection.Raw("last_agent", "null");
+  }
+  JsonLine json;
+  json.Add("run_id", options_.run_id)
+      .Add("algorithm", config::LearnerConfig::Algorithm_Name(algorithm_))
+      .Add("control_phase", control_phase)
+      .Add("phase", schedule_.phase())
+      .Add("global_episodes", global_episodes_)
+      .Add("total_training_episodes", config_.total_training_episodes())
+      .Add("env_steps", env_steps_base_ + limiter_.inserted())
+      .Add("updates", TotalUpdatesLocked())
+      .Add("replay_size", int64_t(replay_.size()))
+      .Add("epsilon", epsilon_.At(global_episodes_))
+      .Add("weights_version", published_version_)
+      .Add("operator_paused", operator_paused_)
+      .Add("final_test_pending", eval_.final_test_pending())
+      .Raw("graph", JsonLine().Raw("edges", edges).Raw("team_weights", team_weights).str())
+      .Raw("malfunctions", malfunctions)
+      .Raw("detection", detection.str());
+  if (last_eval_) {
+    json.Raw("last_eval", JsonLine()
+                              .Add("round", last_eval_->request.round_id)
+                              .Add("global_episode", last_eval_->request.global_episode)
+                              .Add("final_test", last_eval_->request.final_test)
+                              .Add("mean_return", last_eval_->mean_return)
+                              .Add("ci95", last_eval_->ci95)
+                              .str());
+  } else {
+    json.Raw("last_eval", "null");
+  }
+  return json.str();
 }
 
 void LearnerEngine::AdvanceLocked() {
@@ -369,7 +536,7 @@ void LearnerEngine::AdvanceLocked() {
 }
 
 bool LearnerEngine::TrainingFrozenLocked() const {
-  return eval_.final_test_pending() || global_episodes_ >= config_.total_training_episodes();
+  return operator_paused_ || eval_.final_test_pending() || global_episodes_ >= config_.total_training_episodes();
 }
 
 bool LearnerEngine::DoneLocked() const { return end_test_done_ && eval_.idle(); }
@@ -596,6 +763,7 @@ LearnerStats LearnerEngine::Stats() const {
   stats.weights_published = weights_published_;
   stats.insert_credit = TrainingFrozenLocked() ? 0 : limiter_.InsertCredit();
   stats.training_paused = eval_.final_test_pending();
+  stats.operator_paused = operator_paused_;
   stats.done = DoneLocked();
   stats.eval_rounds_done = eval_.rounds_done();
   stats.final_tests_done = eval_.final_tests_done();

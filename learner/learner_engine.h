@@ -23,6 +23,8 @@
 //   - detection (config `detection`, off by default): every accepted batch and every training episode's return
 //     go to a MalfunctionWatch; when it names a broken agent the graph_on_detection applies as a scheduled
 //     graph event would (the update's c_j, the control state, learner.csv) and detections.csv gets a row.
+//   - operator commands (rqf-ctl, ApplyCommand): malfunctions, repairs, graphs, checkpoints and pauses while the run
+//     goes, each applied once, logged and written to events.csv.
 //   - end: at total_training_episodes the train actors get no more credit, a final test round runs (if
 //     configured), and then the control state says stop.
 //
@@ -46,6 +48,7 @@
 #include "common/status.h"
 #include "common/learning/td_update.h"
 #include "common/thread_pool.h"
+#include "idl/command.h"
 #include "idl/config.pb.h"
 #include "idl/control.h"
 #include "idl/episode_report.h"
@@ -56,6 +59,7 @@
 #include "learner/experiment_schedule.h"
 #include "learner/learner_metrics.h"
 #include "learner/malfunction_watch.h"
+#include "learner/operator_command.h"
 #include "learner/rate_limiter.h"
 #include "learner/replay_buffer.h"
 #include "learner/sample_validator.h"
@@ -103,6 +107,7 @@ struct LearnerStats {
   int64_t weights_published = 0;
   int64_t insert_credit = 0;     // env steps the actors may still send, all actors together
   bool training_paused = false;  // a final test is pending: train actors get no credit
+  bool operator_paused = false;  // an operator's pause holds the train actors (ApplyCommand)
   bool done = false;             // total_training_episodes reached and the final test done
   int64_t eval_rounds_done = 0;
   int64_t final_tests_done = 0;
@@ -148,6 +153,25 @@ class LearnerEngine {
   // version is gone from rqf/params and the eval actors that held it died or joined later. Returns whether
   // it did. The shells call it from their main loops.
   bool ReissueStalledEvalRound(std::chrono::steady_clock::time_point now);
+
+  // An operator's command (rqf-ctl, idl/command.idl), checked against the run (learner/operator_command.h) and
+  // applied once per command id: a repeat gets the first reply again as kReplyDuplicate. Every command, rejected
+  // ones included, is logged and written to events.csv. What each kind does:
+  //   malfunction / repair  the control state's malfunctions change now (the actors apply them from their next
+  //                         episode) and the next phase begins, without the end-of-phase test that a scheduled
+  //                         malfunction gets;
+  //   graph                 as a scheduled graph event (the update's c_j, the control state, learner.csv);
+  //   checkpoint            WriteCheckpoint now (kReplyFailed if it cannot be written);
+  //   pause / resume        while paused the train actors get no insert credit, so no transitions arrive and no
+  //                         updates or periodic evaluations follow: the learner keeps its state. A learner resumed
+  //                         from a checkpoint is not paused;
+  //   stop                  nothing here: the caller stops the run (LearnerProcess::RequestStop);
+  //   status                nothing; the reply's status_json is StatusJson().
+  // Call from one thread (the shell's main loop), holding no engine lock.
+  CommandReply ApplyCommand(const OperatorCommand& command);
+  // The learner's state as one JSON object: phases, counters, epsilon, the graph (edges and c_j), the
+  // malfunctions in force, the pauses, the detector and the last evaluation.
+  std::string StatusJson() const;
 
   // The control state to broadcast now.
   //
@@ -214,6 +238,9 @@ class LearnerEngine {
   void RefreshUpdateGraphLocked();
   // REQUIRES: mu_ held. Applies a detection's graph and records it.
   void ApplyDetectionLocked(const MalfunctionWatch::GraphSwitch& graph_switch);
+  // REQUIRES: mu_ held. Applies a checked request other than checkpoint; returns what was done.
+  std::string ApplyRequestLocked(const OperatorRequest& request);
+  std::string StatusJsonLocked() const;  // REQUIRES: mu_ held
   void ReportMetricsError(const Status& status) const;
   Params WeightsLocked(uint64_t version) const;  // REQUIRES: update_mu_ held
 
@@ -250,6 +277,10 @@ class LearnerEngine {
   std::chrono::steady_clock::time_point round_progress_at_{};
   std::optional<LearnerMetrics> metrics_;
   std::unique_ptr<MalfunctionWatch> watch_;  // with `detection` enabled; thread-safe itself
+  int64_t detections_ = 0;                   // graph switches the watch caused (StatusJson)
+  int last_detected_agent_ = -1;
+  CommandLedger commands_;       // operator commands replied to, by id
+  bool operator_paused_ = false;  // an operator's pause is in force
   int64_t episode_reports_ = 0;  // every OnEpisode call, accepted or not (Control.episode_reports)
   int64_t global_episodes_ = 0;
   int64_t updates_base_ = 0;    // updates before a restore whose replay was not restored

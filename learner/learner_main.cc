@@ -38,6 +38,7 @@
 #include "learner/weights_hash.h"
 #include "common/transport/participant.h"
 #include "common/transport/participant_config.h"
+#include "common/transport/run_endpoint.h"
 
 namespace {
 
@@ -157,6 +158,10 @@ rqf::Status RunLearner(const Flags& flags, const CLI::App& app) {
   process_options.log_period = std::chrono::milliseconds(flags.log_period_ms);
   RQF_ASSIGN_OR_RETURN(std::unique_ptr<rqf::LearnerProcess> process,
                        rqf::LearnerProcess::Create(engine.get(), dds, process_options));
+  // For rqf-ctl --run-dir: the domain and prefix may have come from flags, not from config.textproto.
+  rqf::transport::ParticipantOptions endpoint = dds;
+  endpoint.profile = process->participant().profile();
+  RQF_RETURN_IF_ERROR(rqf::WriteRunEndpoint(run_dir, endpoint));
   std::printf(
       "{\"event\":\"ready\",\"run_id\":\"%s\",\"config_hash\":\"%s\",\"domain_id\":%d,\"topic_prefix\":\"%"
       "s\","

@@ -133,8 +133,31 @@ Status LearnerMetrics::AppendDetection(const DetectionRow& row) {
   return detections_->Flush();
 }
 
+namespace {
+constexpr char kEventsFile[] = "events.csv";
+const std::vector<std::string> kEventColumns = {"global_episode", "env_steps", "updates", "command_id", "operator",
+                                                "kind", "request", "result", "message"};
+}  // namespace
+
+Status LearnerMetrics::AppendEvent(const EventRow& row) {
+  if (!events_) {
+    RQF_ASSIGN_OR_RETURN(CsvWriter events, CsvWriter::Open(run_dir_ / kEventsFile, kEventColumns));
+    events_.emplace(std::move(events));
+  }
+  RQF_RETURN_IF_ERROR(events_->AppendRow({Int(row.global_episode), Int(row.env_steps), Int(row.updates),
+                                          row.command_id, row.operator_name, row.kind, row.request, row.result,
+                                          row.message}));
+  return events_->Flush();
+}
+
 Status LearnerMetrics::DropRowsAfter(int64_t global_episodes, int64_t eval_rounds, int64_t updates) {
   RQF_RETURN_IF_ERROR(train_.DropRowsAfter(global_episodes));
+  // Commands taken after the checkpoint are forgotten with the state they changed.
+  if (!events_ && std::filesystem::exists(run_dir_ / kEventsFile)) {
+    RQF_ASSIGN_OR_RETURN(CsvWriter events, CsvWriter::Open(run_dir_ / kEventsFile, kEventColumns));
+    events_.emplace(std::move(events));
+  }
+  if (events_) RQF_RETURN_IF_ERROR(events_->DropRowsAfter(global_episodes));
   if (detections_) {
     RQF_RETURN_IF_ERROR(detections_->DropRowsAfter(global_episodes));
   }

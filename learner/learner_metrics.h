@@ -4,6 +4,7 @@
 //   learner.csv  one row every stats_every_updates updates (key: updates)
 //   trajectories/round_<round>.csv   the kept x-y torso paths of a round (episode, step, x, y)
 //   detections.csv  with `detection` enabled: one row per malfunction the learner detected (key: global_episode)
+//   events.csv   one row per operator command the learner got (rqf-ctl), from the first (key: global_episode)
 // The first column of each file is its key, so that a resumed run can drop the rows written after the
 // checkpoint it resumes from (DropRowsAfter) and continue without duplicates.
 //
@@ -71,6 +72,20 @@ struct DetectionRow {
   std::string graph_applied;  // "PAPER_AFTER(2)" or "edges"
 };
 
+// An operator's command (idl/command.idl) as the learner took it: applied, a repeat of one applied, rejected or
+// failed.
+struct EventRow {
+  int64_t global_episode = 0;  // training episodes counted when it arrived
+  int64_t env_steps = 0;
+  int64_t updates = 0;
+  std::string command_id;
+  std::string operator_name;
+  std::string kind;     // "malfunction", "graph", ...
+  std::string request;  // "malfunction agent 1 ZERO_ACTION", "graph PAPER_AFTER(1)"; "" when rejected
+  std::string result;   // "applied", "duplicate", "rejected", "failed"
+  std::string message;
+};
+
 class LearnerMetrics {
  public:
   // Creates `run_dir` (and trajectories/) if needed and opens the three files for appending.
@@ -85,6 +100,8 @@ class LearnerMetrics {
   // Opens detections.csv (once; with `detection` enabled), then appends to it.
   Status OpenDetections();
   Status AppendDetection(const DetectionRow& row);
+  // Opens events.csv at the first event, then appends to it.
+  Status AppendEvent(const EventRow& row);
   Status Flush();
   // Drops rows after the given keys (see above).
   Status DropRowsAfter(int64_t global_episodes, int64_t eval_rounds, int64_t updates);
@@ -105,6 +122,7 @@ class LearnerMetrics {
   CsvWriter eval_;
   CsvWriter learner_;
   std::optional<CsvWriter> detections_;
+  std::optional<CsvWriter> events_;
   std::vector<std::string> reject_reasons_;
   std::chrono::milliseconds flush_interval_{1000};
   std::chrono::steady_clock::time_point last_train_flush_ = std::chrono::steady_clock::now();

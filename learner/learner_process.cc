@@ -75,9 +75,13 @@ StatusOr<std::unique_ptr<LearnerProcess>> LearnerProcess::Create(
                                     "creating the control writer"));
   RQF_RETURN_IF_ERROR(
       FromTransport(HeartbeatWriter::Create(p, &process->status_writer_), "creating the status writer"));
+  RQF_RETURN_IF_ERROR(FromTransport(transport::Reader<OperatorCommand>::Create(p, &process->commands_),
+                                    "creating the command reader"));
+  RQF_RETURN_IF_ERROR(FromTransport(transport::Writer<CommandReply>::Create(p, &process->replies_),
+                                    "creating the command reply writer"));
   spdlog::info(
       "learner: joined DDS domain {} with profile '{}', topics {}{{transitions,episodes,status,params,"
-      "control}}",
+      "control,command,command_reply}}",
       p.domain_id(), p.profile(), p.topic_prefix());
   return process;
 }
@@ -221,6 +225,21 @@ void LearnerProcess::MaybePublishControl(Clock::time_point now) {
   if (period_due || !(control == last_control_)) PublishControl(std::move(control));
 }
 
+void LearnerProcess::PollCommands() {
+  std::vector<OperatorCommand> commands;
+  if (!commands_->Take(16, milliseconds(0), &commands).ok()) return;
+  for (const OperatorCommand& command : commands) {
+    ++commands_received_;
+    const CommandReply reply = engine_->ApplyCommand(command);
+    // KEEP_LAST: never blocks. A lost reply is not lost for good: rqf-ctl repeats the command, and the repeat gets
+    // the first reply again.
+    if (const transport::TransportStatus status = replies_->Write(reply, milliseconds(100)); !status.ok()) {
+      spdlog::error("learner: replying to command {}: {}", command.command_id(), status.ToString());
+    }
+    if (command.kind() == kCommandStop && reply.result() == kReplyApplied) RequestStop();
+  }
+}
+
 void LearnerProcess::PublishHeartbeat(ProcessState state) {
   const LearnerStats stats = engine_->Stats();
   const auto now = Clock::now();
@@ -305,6 +324,7 @@ Status LearnerProcess::Run() {
     if (!lockstep_) MaybePublishWeights();  // lockstep: the transitions thread publishes
     const auto now = Clock::now();
     engine_->ReissueStalledEvalRound(now);
+    PollCommands();
     MaybePublishControl(now);
     if (now - last_heartbeat_ >= options_.heartbeat_period) PublishHeartbeat(ProcessState::kRunning);
     if (Status status = engine_->MaybeCheckpoint(); !status.ok()) {
@@ -357,6 +377,7 @@ LearnerProcessSummary LearnerProcess::Summary() const {
   summary.heartbeats_received = heartbeats_received_.load();
   summary.weights_ack_timeouts = weights_ack_timeouts_;
   summary.control_published = control_published_;
+  summary.commands_received = commands_received_;
   summary.stopped_by_request = stopped_by_request_;
   return summary;
 }

@@ -4,6 +4,8 @@
 //   rqf/transitions --(reader thread)--> LearnerEngine::Ingest
 //   rqf/episodes    --(reader thread)--> LearnerEngine::OnEpisode
 //   rqf/status      --(reader thread)--> actors seen (for the log)
+//   rqf/command     --(main loop)--> LearnerEngine::ApplyCommand --> rqf/command_reply (rqf-ctl; a stop command
+//                   ends the run as RequestStop does)
 //   main loop: RunPendingUpdates; MaybeWeights -> rqf/params (one in flight at a time: the next is taken
 //   only once the previous is acknowledged, or after weights_ack_timeout so that a slow actor cannot
 //   stall the learner); ControlState -> rqf/control (when it changed, and every control_period);
@@ -62,6 +64,7 @@ struct LearnerProcessSummary {
   int64_t heartbeats_received = 0;   // of this run
   int64_t weights_ack_timeouts = 0;  // Params written before the previous one was acknowledged
   int64_t control_published = 0;
+  int64_t commands_received = 0;  // operator commands taken (applied, repeated or rejected)
   bool stopped_by_request = false;  // a signal, not the end of the run
 };
 
@@ -84,6 +87,8 @@ class LearnerProcess {
   void RequestStop() { stop_requested_.store(true); }
 
   LearnerProcessSummary Summary() const;
+  // The DDS participant as it joined (domain, prefix, the profile actually used).
+  const transport::Participant& participant() const { return *participant_; }
 
  private:
   LearnerProcess(LearnerEngine* engine, const LearnerProcessOptions& options)
@@ -101,6 +106,8 @@ class LearnerProcess {
   void MaybePublishControl(std::chrono::steady_clock::time_point now);
   void PublishHeartbeat(ProcessState state);
   void LogProgress(const char* what);
+  // Takes the operators' commands that arrived, applies each and replies to it.
+  void PollCommands();
   void StopReaders();
 
   LearnerEngine* const engine_;
@@ -113,6 +120,8 @@ class LearnerProcess {
   std::unique_ptr<transport::Writer<Params>> params_;
   std::unique_ptr<transport::Writer<Control>> control_;
   std::unique_ptr<HeartbeatWriter> status_writer_;
+  std::unique_ptr<transport::Reader<OperatorCommand>> commands_;
+  std::unique_ptr<transport::Writer<CommandReply>> replies_;
 
   std::atomic<bool> stop_requested_{false};
   std::atomic<bool> readers_stop_{false};
@@ -122,6 +131,7 @@ class LearnerProcess {
       heartbeats_received_{0};
   int64_t weights_ack_timeouts_ = 0;
   int64_t control_published_ = 0;
+  int64_t commands_received_ = 0;
   bool stopped_by_request_ = false;
 
   // Main-loop state.

@@ -17,5 +17,5 @@ set_target_properties(rqf_transport PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # rqf_transport_config: the participant options of a run from its config's transport section, shared by
 # every process of a run (learner, actors, launcher, recorder).
-add_library(rqf_transport_config STATIC participant_config.cc)
-target_link_libraries(rqf_transport_config PUBLIC rqf_transport rqf_schemas)
+add_library(rqf_transport_config STATIC participant_config.cc run_endpoint.cc)
+target_link_libraries(rqf_transport_config PUBLIC rqf_transport rqf_schemas PRIVATE rqf_atomic_file)

@@ -3,6 +3,7 @@
 
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
+#include "idl/commandPubSubTypes.h"
 #include "idl/controlPubSubTypes.h"
 #include "idl/episode_reportPubSubTypes.h"
 #include "idl/paramsPubSubTypes.h"
@@ -32,6 +33,14 @@ struct PubSubTypeOf<Control> {
 template <>
 struct PubSubTypeOf<ProcessHeartbeat> {
   using Type = ProcessHeartbeatPubSubType;
+};
+template <>
+struct PubSubTypeOf<OperatorCommand> {
+  using Type = OperatorCommandPubSubType;
+};
+template <>
+struct PubSubTypeOf<CommandReply> {
+  using Type = CommandReplyPubSubType;
 };
 
 template <typename T>

@@ -188,5 +188,7 @@ template class Reader<EpisodeReport>;
 template class Reader<Params>;
 template class Reader<Control>;
 template class Reader<ProcessHeartbeat>;
+template class Reader<OperatorCommand>;
+template class Reader<CommandReply>;
 
 }  // namespace rqf::transport

@@ -16,6 +16,10 @@ std::string_view TopicSuffix(Topic topic) {
       return "control";
     case Topic::kStatus:
       return "status";
+    case Topic::kCommand:
+      return "command";
+    case Topic::kCommandReply:
+      return "command_reply";
   }
   return "unknown";
 }
@@ -71,6 +75,11 @@ TopicQos DefaultQos(Topic topic) {
       qos.reliability = Reliability::kBestEffort;
       qos.history = History::kKeepLast;
       qos.depth = 64;
+      break;
+    case Topic::kCommand:
+    case Topic::kCommandReply:
+      qos.history = History::kKeepLast;
+      qos.depth = 32;
       break;
   }
   return qos;

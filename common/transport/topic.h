@@ -14,15 +14,17 @@ class EpisodeReport;
 class Params;
 class Control;
 class ProcessHeartbeat;
+class OperatorCommand;
+class CommandReply;
 }  // namespace rqf
 
 namespace rqf::transport {
 
-// The five topics of an rqf run. Each carries exactly one wire type; the topic's DDS name is the
+// The topics of an rqf run. Each carries exactly one wire type; the topic's DDS name is the
 // participant's prefix followed by TopicSuffix(topic), e.g. "rqf/params".
-enum class Topic { kTransitions, kEpisodes, kParams, kControl, kStatus };
+enum class Topic { kTransitions, kEpisodes, kParams, kControl, kStatus, kCommand, kCommandReply };
 
-// "transitions", "episodes", "params", "control", "status".
+// "transitions", "episodes", "params", "control", "status", "command", "command_reply".
 std::string_view TopicSuffix(Topic topic);
 
 // Which topic a wire type travels on.
@@ -47,6 +49,14 @@ struct TopicOf<Control> {
 template <>
 struct TopicOf<ProcessHeartbeat> {
   static constexpr Topic kTopic = Topic::kStatus;
+};
+template <>
+struct TopicOf<OperatorCommand> {
+  static constexpr Topic kTopic = Topic::kCommand;
+};
+template <>
+struct TopicOf<CommandReply> {
+  static constexpr Topic kTopic = Topic::kCommandReply;
 };
 
 enum class Reliability { kBestEffort, kReliable };
@@ -92,7 +102,9 @@ struct TopicQos {
 //   episodes     RELIABLE VOLATILE KEEP_ALL, bounded (writer 256 / reader 1024);
 //   params       RELIABLE TRANSIENT_LOCAL KEEP_LAST 1, asynchronous publish (2.2 MB samples);
 //   control      RELIABLE TRANSIENT_LOCAL KEEP_LAST 1;
-//   status       BEST_EFFORT VOLATILE KEEP_LAST 64 (heartbeats of many processes on one topic).
+//   status       BEST_EFFORT VOLATILE KEEP_LAST 64 (heartbeats of many processes on one topic);
+//   command      RELIABLE VOLATILE KEEP_LAST 32 (volatile: a learner that starts later never sees an old command);
+//   command_reply RELIABLE VOLATILE KEEP_LAST 32.
 TopicQos DefaultQos(Topic topic);
 
 template <typename T>

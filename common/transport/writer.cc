@@ -155,5 +155,7 @@ template class Writer<EpisodeReport>;
 template class Writer<Params>;
 template class Writer<Control>;
 template class Writer<ProcessHeartbeat>;
+template class Writer<OperatorCommand>;
+template class Writer<CommandReply>;
 
 }  // namespace rqf::transport

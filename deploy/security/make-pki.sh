@@ -18,9 +18,10 @@
 # host as unicast initial peer (so no multicast is needed across hosts); multicast still works on a LAN.
 # Roles and their permissions (topic names carry the run's prefix, e.g. rqf_smoke/params, hence the
 # leading '*' of each rule):
-#   learner   publish params, control, status; subscribe transitions, episodes, status
+#   learner   publish params, control, status, command_reply; subscribe transitions, episodes, status, command
 #   actor     publish transitions, episodes, status; subscribe params, control
-#   recorder  subscribe transitions, episodes, params, control, status; publish nothing
+#   recorder  subscribe transitions, episodes, params, control, status, command; publish nothing
+#   operator  publish command (rqf-ctl: live control of the learner); subscribe command_reply, control
 #
 # Usage: deploy/security/make-pki.sh OUTDIR [--learner-host IP] [--deny-role NAME]...
 #                                           [--days N] [--org NAME]
@@ -330,18 +331,20 @@ EOF
 }
 
 
-for role in learner actor recorder "${deny_roles[@]}"; do make_identity "$role"; done
+for role in learner actor recorder operator "${deny_roles[@]}"; do make_identity "$role"; done
 
-make_permissions learner "*params *control *status" "*transitions *episodes *status"
+make_permissions learner "*params *control *status *command_reply" "*transitions *episodes *status *command"
 make_permissions actor "*transitions *episodes *status" "*params *control"
-make_permissions recorder "" "*transitions *episodes *params *control *status"
+make_permissions recorder "" "*transitions *episodes *params *control *status *command"
+# Only the operator's identity may command the learner; an actor's cannot (tests/integration/security_test.cc).
+make_permissions operator "*command" "*command_reply *control"
 for name in "${deny_roles[@]}"; do make_permissions "$name" "" ""; done
-for role in learner actor recorder "${deny_roles[@]}"; do make_client_profile "$role"; done
+for role in learner actor recorder operator "${deny_roles[@]}"; do make_client_profile "$role"; done
 
 # Every identity must verify against the CA, every document against its signature.
-for role in learner actor recorder "${deny_roles[@]}"; do
+for role in learner actor recorder operator "${deny_roles[@]}"; do
   openssl verify -CAfile "$outdir/ca.pem" "$outdir/$role.pem" >/dev/null
   openssl smime -verify -in "$outdir/permissions-$role.p7s" -CAfile "$outdir/ca.pem" -out /dev/null 2>/dev/null
 done
 openssl smime -verify -in "$outdir/governance.p7s" -CAfile "$outdir/ca.pem" -out /dev/null 2>/dev/null
-echo "make-pki: wrote CA, identities (learner actor recorder ${deny_roles[*]}), signed governance and permissions, and profiles to $outdir"
+echo "make-pki: wrote CA, identities (learner actor recorder operator ${deny_roles[*]}), signed governance and permissions, and profiles to $outdir"

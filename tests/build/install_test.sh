@@ -11,7 +11,7 @@ trap 'rm -rf "$work"' EXIT
 prefix="$work/prefix"
 
 cmake --install "$build_dir" --prefix "$prefix" > "$work/install.log"
-for f in bin/rqf-launch bin/rqf-learner bin/rqf-actor bin/rqf-train bin/rqf-export bin/rqf-render lib/cmake/rqf/rqfConfig.cmake \
+for f in bin/rqf-launch bin/rqf-learner bin/rqf-actor bin/rqf-train bin/rqf-ctl bin/rqf-export bin/rqf-render lib/cmake/rqf/rqfConfig.cmake \
          include/rqf/common/learning/td_update.h share/rqf/configs/smoke.textproto share/rqf/assets/ant.xml \
          share/rqf/profiles/local.xml; do
   [ -e "$prefix/$f" ] || { echo "not installed: $f"; exit 1; }

@@ -42,5 +42,6 @@ add_dependencies(multihost_test rqf-learner rqf-actor)
 rqf_add_test(NAME security_test SOURCES security_test.cc child_process.cc LIBS rqf_transport LABELS integration
              TIMEOUT 600)
 target_compile_definitions(security_test PRIVATE RQF_LEARNER_BINARY="$<TARGET_FILE:rqf-learner>"
-                           RQF_ACTOR_BINARY="$<TARGET_FILE:rqf-actor>" RQF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-add_dependencies(security_test rqf-learner rqf-actor)
+                           RQF_ACTOR_BINARY="$<TARGET_FILE:rqf-actor>" RQF_CTL_BINARY="$<TARGET_FILE:rqf-ctl>"
+                           RQF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(security_test rqf-learner rqf-actor rqf-ctl)

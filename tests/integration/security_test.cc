@@ -7,7 +7,8 @@
 //   - an actor with a certificate of the same CA whose permissions allow nothing;
 //   - an actor with a certificate and permissions of another CA (its own, self-made PKI).
 // None may get a sample into the learner (its accepted env steps are exactly the enrolled actors') or
-// read the weights (none joins: each exits non-zero with no "joined" line).
+// read the weights (none joins: each exits non-zero with no "joined" line). Commands (rqf-ctl) go through with
+// the operator's identity only: one sent with an actor's gets no reply and changes nothing.
 #include <unistd.h>
 
 #include <chrono>
@@ -31,6 +32,9 @@
 #endif
 #ifndef RQF_ACTOR_BINARY
 #error "RQF_ACTOR_BINARY must name the rqf-actor executable"
+#endif
+#ifndef RQF_CTL_BINARY
+#error "RQF_CTL_BINARY must name the rqf-ctl executable"
 #endif
 #ifndef RQF_SOURCE_DIR
 #error "RQF_SOURCE_DIR must name the source tree"
@@ -91,6 +95,13 @@ class SecurityTest : public ::testing::Test {
     return args;
   }
 
+  // rqf-ctl `command` to the run in dir_/run, with the identity of `profile`.
+  std::vector<std::string> Ctl(const std::string& profile, const std::string& command) const {
+    return {RQF_CTL_BINARY,     "--run-dir",    (dir_ / "run").string(),
+            "--dds-profile",    profile,        "--dds-profiles-dir",
+            std::string(RQF_SOURCE_DIR) + "/deploy/profiles", "--timeout-s", "15", command};
+  }
+
   void RunEnrolledActorsAndIntruders(const std::vector<std::string>& transport_flags, const std::string& label);
 
   std::filesystem::path dir_;
@@ -132,6 +143,19 @@ void SecurityTest::RunEnrolledActorsAndIntruders(const std::vector<std::string>&
       << "the learner did not start with its secure profile:\n"
       << learner.output();
 
+  // Commands before the actors start (the learner waits for them): the operator's status is answered; a pause
+  // sent with an actor's identity is not (Fast DDS refuses that identity a writer on rqf/command, or the learner
+  // never matches it), so the run below could not finish if it had been applied.
+  {
+    ChildProcess status(Ctl(pki + "/operator.xml", "status"));
+    const std::string reply = status.WaitForLine("{\"event\":\"reply\"", seconds(60));
+    EXPECT_NE(reply.find("\"result\":\"applied\""), std::string::npos) << status.output();
+    EXPECT_EQ(status.Wait(seconds(30)), 0) << status.output();
+    ChildProcess pause(Ctl(pki + "/actor.xml", "pause"));
+    EXPECT_EQ(pause.WaitForLine("{\"event\":\"reply\"", seconds(60)), "") << pause.output();
+    EXPECT_EQ(pause.Wait(seconds(30)), 1) << pause.output();
+  }
+
   // The intruders first, so that they are there the whole run.
   ChildProcess no_certificate(Actor(plain_profile, "train", 0, 20));
   ChildProcess no_permissions(Actor(pki + "/intruder.xml", "train", 1, 20));
@@ -163,6 +187,13 @@ void SecurityTest::RunEnrolledActorsAndIntruders(const std::vector<std::string>&
   }
   EXPECT_EQ(JsonBool(learner_final, "done"), true);
   EXPECT_EQ(JsonInt(learner_final, "rejected_total"), 0) << learner_final;
+  {
+    std::ifstream events(dir_ / "run" / "events.csv");
+    std::vector<std::string> rows;
+    for (std::string line; std::getline(events, line);) rows.push_back(line);
+    ASSERT_EQ(rows.size(), 2u) << "a header and the operator's status, nothing from the actor's identity";
+    EXPECT_NE(rows[1].find(",status,status,applied,"), std::string::npos) << rows[1];
+  }
   // Every env step the learner accepted came from an enrolled actor, and all of theirs arrived.
   EXPECT_EQ(JsonInt(learner_final, "env_steps"), steps_sent);
   EXPECT_GT(steps_sent, 0);

@@ -266,6 +266,19 @@ Status Launcher::Run() {
       break;
     }
     if (const std::optional<ProcessExit> exit = learner_.process->Poll()) {
+      // An operator's `rqf-ctl stop` ends the learner with 0 before the run is complete: its final line says so.
+      // (Its stdout is read by another thread: give the last line a moment to arrive.)
+      std::optional<std::string> final_line;
+      for (int i = 0; i < 50 && !exit->signalled && exit->code == 0; ++i) {
+        if ((final_line = learner_.process->FindLine("{\"event\":\"final\""))) break;
+        std::this_thread::sleep_for(milliseconds(10));
+      }
+      if (!exit->signalled && exit->code == 0 && final_line &&
+          final_line->find("\"stopped_by_request\":true") != std::string::npos) {
+        spdlog::info("rqf-launch: the learner stopped on request (rqf-ctl stop)");
+        summary_.stopped_by_request = true;
+        break;
+      }
       if (!exit->signalled && exit->code == 0) {
         summary_.completed = true;
         summary_.last_progress.run_complete = true;

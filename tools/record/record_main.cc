@@ -1,4 +1,5 @@
-// rqf-record: records a run's DDS streams (rqf/transitions, rqf/episodes, rqf/control) into a recording
+// rqf-record: records a run's DDS streams (rqf/transitions, rqf/episodes, rqf/control, and the operators'
+// rqf/command) into a recording
 // file (tools/record/recording_format.h), every sample as received, those the learner rejects included.
 //
 // The run is found like rqf-learner finds it: --config FILE (with --set overrides), or --run-dir DIR
@@ -57,6 +58,7 @@
 #include "common/transport/reader.h"
 #include "idl/control.h"
 #include "idl/episode_report.h"
+#include "idl/command.h"
 #include "idl/recording.pb.h"
 #include "idl/transition_batch.h"
 #include "tools/record/recording_convert.h"
@@ -87,7 +89,8 @@ struct Counts {
   int64_t env_steps = 0;
   int64_t episodes = 0;
   int64_t controls = 0;
-  int64_t records() const { return transitions + episodes + controls; }
+  int64_t commands = 0;
+  int64_t records() const { return transitions + episodes + controls + commands; }
 };
 
 class Recorder {
@@ -109,6 +112,8 @@ class Recorder {
                       "creating the episodes reader"));
     RQF_RETURN_IF_ERROR(rqf::transport::ToStatus(rqf::transport::Reader<rqf::Control>::Create(*participant_, &control_),
                                       "creating the control reader"));
+    RQF_RETURN_IF_ERROR(rqf::transport::ToStatus(
+        rqf::transport::Reader<rqf::OperatorCommand>::Create(*participant_, &commands_), "creating the command reader"));
     return rqf::Status::Ok();
   }
 
@@ -178,10 +183,10 @@ class Recorder {
     const uint64_t bytes = writer_ ? writer_->bytes() : 0;
     std::printf(
         "{\"event\":\"final\",\"closed\":%s,\"records\":%lld,\"transition_batches\":%lld,\"env_steps\":%lld,"
-        "\"episodes\":%lld,\"controls\":%lld,\"bytes\":%llu,\"seconds\":%.3f,\"path\":\"%s\"}\n",
+        "\"episodes\":%lld,\"controls\":%lld,\"commands\":%lld,\"bytes\":%llu,\"seconds\":%.3f,\"path\":\"%s\"}\n",
         writer_ && writer_->closed() ? "true" : "false", (long long)counts_.records(),
         (long long)counts_.transitions, (long long)counts_.env_steps, (long long)counts_.episodes,
-        (long long)counts_.controls, (unsigned long long)bytes, seconds, rqf::JsonEscape(flags_.out).c_str());
+        (long long)counts_.controls, (long long)counts_.commands, (unsigned long long)bytes, seconds, rqf::JsonEscape(flags_.out).c_str());
     std::fflush(stdout);
     if (writer_ == nullptr) return;
     spdlog::info("rqf-record: {} records, {:.2f} MB in {:.1f} s ({:.1f} records/s, {:.3f} MB/s) -> {}{}",
@@ -201,7 +206,8 @@ class Recorder {
     header.set_config_hash(config_hash_);
     const std::pair<const char*, const char*> topics[] = {{"transitions", "rqf::TransitionBatch"},
                                                           {"episodes", "rqf::EpisodeReport"},
-                                                          {"control", "rqf::Control"}};
+                                                          {"control", "rqf::Control"},
+                                                          {"command", "rqf::OperatorCommand"}};
     for (const auto& [suffix, type] : topics) {
       rqf::recording::TopicInfo* topic = header.add_topics();
       topic->set_topic_name(participant_->TopicName(suffix));
@@ -244,7 +250,7 @@ class Recorder {
     return writer_->Append(record);
   }
 
-  // Takes and records what the three readers hold; true if anything was taken.
+  // Takes and records what the four readers hold; true if anything was taken.
   rqf::StatusOr<bool> TakeAll(milliseconds wait, std::optional<Clock::time_point>* stop_seen_at) {
     bool any = false;
     if (transitions_->Take(64, wait, &batches_).ok()) {
@@ -272,6 +278,16 @@ class Recorder {
       any = true;
       for (const rqf::Control& control : controls_) RQF_RETURN_IF_ERROR(RecordControl(control, stop_seen_at));
     }
+    if (commands_->Take(16, milliseconds(0), &operator_commands_).ok()) {
+      any = true;
+      for (const rqf::OperatorCommand& command : operator_commands_) {
+        rqf::recording::Record record;
+        record.set_receive_time_ns(SinceStartNs());
+        *record.mutable_command() = rqf::ToRecording(command);
+        ++counts_.commands;
+        RQF_RETURN_IF_ERROR(writer_->Append(record));
+      }
+    }
     return any;
   }
 
@@ -283,9 +299,11 @@ class Recorder {
   std::unique_ptr<rqf::transport::Reader<rqf::TransitionBatch>> transitions_;
   std::unique_ptr<rqf::transport::Reader<rqf::EpisodeReport>> episodes_;
   std::unique_ptr<rqf::transport::Reader<rqf::Control>> control_;
+  std::unique_ptr<rqf::transport::Reader<rqf::OperatorCommand>> commands_;
   std::vector<rqf::TransitionBatch> batches_;
   std::vector<rqf::EpisodeReport> reports_;
   std::vector<rqf::Control> controls_;
+  std::vector<rqf::OperatorCommand> operator_commands_;
   std::unique_ptr<rqf::RecordingWriter> writer_;
   std::string run_id_;
   Counts counts_;

@@ -1,5 +1,6 @@
 #include "tools/record/recording_convert.h"
 
+#include <algorithm>
 #include <string>
 
 namespace rqf {
@@ -180,6 +181,46 @@ StatusOr<Control> FromRecording(const recording::ControlState& control) {
   out.eval_request().episodes(control.eval_request().episodes());
   out.stop(control.stop());
   out.episode_reports(control.episode_reports());
+  return out;
+}
+
+recording::OperatorCommand ToRecording(const OperatorCommand& command) {
+  recording::OperatorCommand out;
+  out.set_run_id(command.run_id());
+  out.set_command_id(command.command_id());
+  out.set_operator_name(command.operator_name());
+  out.set_kind(command.kind());
+  out.set_agent(command.agent());
+  out.set_mode(command.mode());
+  out.set_sigma(command.sigma());
+  out.set_graph_preset(command.graph_preset());
+  for (const CommandEdge& e : command.graph_edges()) {
+    recording::GraphEdge* edge = out.add_graph_edges();
+    edge->set_i(e.i());
+    edge->set_j(e.j());
+    edge->set_w(e.w());
+  }
+  return out;
+}
+
+StatusOr<OperatorCommand> FromRecording(const recording::OperatorCommand& command) {
+  OperatorCommand out;
+  out.run_id(command.run_id());
+  out.command_id(command.command_id());
+  out.operator_name(command.operator_name());
+  RQF_ASSIGN_OR_RETURN(out.kind(), Octet(int(std::min<uint32_t>(command.kind(), 256)), "command kind"));
+  out.agent(command.agent());
+  RQF_ASSIGN_OR_RETURN(out.mode(), Octet(int(std::min<uint32_t>(command.mode(), 256)), "command mode"));
+  out.sigma(command.sigma());
+  RQF_ASSIGN_OR_RETURN(out.graph_preset(),
+                       Octet(int(std::min<uint32_t>(command.graph_preset(), 256)), "command graph preset"));
+  for (const recording::GraphEdge& e : command.graph_edges()) {
+    CommandEdge edge;
+    edge.i(e.i());
+    edge.j(e.j());
+    edge.w(e.w());
+    out.graph_edges().push_back(edge);
+  }
   return out;
 }
 

@@ -41,6 +41,13 @@ StatusOr<OfflineReplayResult> ReplayOffline(RecordingReader* reader, LearnerEngi
       case recording::Record::kControl:
         ++result.controls_skipped;
         break;
+      case recording::Record::kCommand: {
+        StatusOr<OperatorCommand> command = FromRecording(record.command());
+        if (!command.ok()) return command.status().Annotate(where);
+        ++result.commands;
+        if (engine->ApplyCommand(*command).result() == kReplyApplied) ++result.commands_applied;
+        break;
+      }
       case recording::Record::PAYLOAD_NOT_SET:
         return InternalError(where + ": the reader returned a record without payload");
     }

@@ -6,8 +6,8 @@
 //                   (the config's transport section, overridden by --dds-*), either keeping the recorded
 //                   gaps (--pace original), as fast as the learner takes them (--pace fast: the topics'
 //                   back-pressure paces the writes), or in lockstep with the learner (--pace lockstep, see
-//                   below). Control records are the learner's output and are not
-//                   republished. A learner started afresh has a new run id: --retarget-run takes it from
+//                   below), and the recorded operator commands (rqf-ctl) on rqf/command. Control records are
+//                   the learner's output and are not republished. A learner started afresh has a new run id: --retarget-run takes it from
 //                   the learner's rqf/control and puts it into the samples that carried the recorded run's
 //                   id (samples of other runs stay foreign, so the learner rejects them as it did).
 //
@@ -17,7 +17,9 @@
 // add up to (it runs the learner's own SampleValidator on them, so it knows which ones the learner accepts);
 // after a training episode report, until the learner's episode count has moved past it; and before a batch that
 // follows episode reports, until the learner has taken them all (Control.episode_reports) -- an eval report
-// too, whose round may end a phase and apply a schedule event (a new graph) that the batch must see. With
+// too, whose round may end a phase and apply a schedule event (a new graph) that the batch must see. Before an
+// operator command, until the learner has taken everything before it; then the command is sent (again each
+// second) until the learner replies, so that it applies between the same records as offline. With
 // learner.lockstep (updates run inside Ingest, by insert count) the learner then does exactly what the
 // offline replay does, and ends with the same weights hash.
 //
@@ -52,6 +54,7 @@
 #include "common/transport/process_exit.h"
 #include "common/transport/reader.h"
 #include "common/transport/writer.h"
+#include "idl/command.h"
 #include "idl/episode_report.h"
 #include "learner/learner_engine.h"
 #include "learner/sample_validator.h"
@@ -114,12 +117,14 @@ rqf::Status ReplayOffline(const Flags& flags, rqf::RecordingReader* reader) {
   std::printf(
       "{\"event\":\"final\",\"mode\":\"offline\",\"records\":%lld,\"batches\":%lld,\"batches_rejected\":%lld,"
       "\"rejected_by_reason\":%s,\"episodes\":%lld,\"episodes_rejected\":%lld,\"updates\":%lld,"
-      "\"weights_taken\":%lld,\"closed_cleanly\":%s,\"truncated_tail\":%s,\"seconds\":%.3f,"
+      "\"weights_taken\":%lld,\"commands\":%lld,\"commands_applied\":%lld,\"closed_cleanly\":%s,"
+      "\"truncated_tail\":%s,\"seconds\":%.3f,"
       "\"weights_hash\":\"%s\",\"blas_kernel\":\"%s\"}\n",
       (long long)result.records, (long long)result.batches, (long long)result.batches_rejected,
       JsonMap(result.rejected_by_reason).c_str(), (long long)result.episodes,
       (long long)result.episodes_rejected, (long long)engine->Stats().updates,
-      (long long)result.weights_taken, result.closed_cleanly ? "true" : "false",
+      (long long)result.weights_taken, (long long)result.commands, (long long)result.commands_applied,
+      result.closed_cleanly ? "true" : "false",
       result.truncated_tail ? "true" : "false", elapsed, rqf::ConfigHashHex(result.weights_hash).c_str(),
       rqf::BlasKernelName().c_str());
   std::fflush(stdout);
@@ -215,8 +220,46 @@ rqf::Status ReplayDds(const Flags& flags, const CLI::App& app, rqf::RecordingRea
     expected_reports = latest->episode_reports();
   }
 
+  // Operator commands (rqf-ctl) go to rqf/command; the writer and the reply reader are made at the first one, so
+  // that a replay of a recording without commands needs no permission to command.
+  std::unique_ptr<rqf::transport::Writer<rqf::OperatorCommand>> commands;
+  std::unique_ptr<rqf::transport::Reader<rqf::CommandReply>> replies;
+  auto replay_command = [&](const rqf::OperatorCommand& command) -> rqf::Status {
+    if (commands == nullptr) {
+      RQF_RETURN_IF_ERROR(rqf::transport::ToStatus(
+          rqf::transport::Reader<rqf::CommandReply>::Create(*participant, &replies), "creating the reply reader"));
+      RQF_RETURN_IF_ERROR(rqf::transport::ToStatus(
+          rqf::transport::Writer<rqf::OperatorCommand>::Create(*participant, &commands), "creating the command writer"));
+      RQF_RETURN_IF_ERROR(rqf::transport::ToStatus(commands->WaitForMatchedReaders(1, seconds(flags.wait_s)),
+                                                   "waiting for a reader of " + commands->topic_name()));
+      RQF_RETURN_IF_ERROR(rqf::transport::ToStatus(replies->WaitForMatchedWriters(1, seconds(flags.wait_s)),
+                                                   "waiting for a writer of " + replies->topic_name()));
+    }
+    if (!lockstep) return WriteWithBackPressure(commands.get(), command, flags);
+    // Lockstep: the learner applies it after what came before it in the file, and before what follows.
+    RQF_RETURN_IF_ERROR(wait_for_learner("the samples before a command", [&](const rqf::Control& c) {
+      return c.global_env_steps() >= expected_env_steps && c.episode_reports() >= expected_reports;
+    }));
+    transitions_since_episode = false;
+    reports_since_batch = false;
+    const auto deadline = Clock::now() + seconds(flags.wait_s);
+    std::vector<rqf::CommandReply> taken;
+    while (Clock::now() < deadline) {
+      RQF_RETURN_IF_ERROR(WriteWithBackPressure(commands.get(), command, flags));
+      const auto resend = Clock::now() + seconds(1);
+      while (Clock::now() < resend) {
+        if (!replies->Take(16, milliseconds(20), &taken).ok()) continue;
+        for (const rqf::CommandReply& reply : taken) {
+          if (reply.command_id() == command.command_id()) return rqf::Status::Ok();
+        }
+      }
+    }
+    return rqf::FailedPreconditionError("the learner did not reply to command " + command.command_id() + " within " +
+                                        std::to_string(flags.wait_s) + " s");
+  };
+
   const auto start = Clock::now();
-  int64_t records = 0, batches = 0, reports = 0, controls_skipped = 0;
+  int64_t records = 0, batches = 0, reports = 0, controls_skipped = 0, commands_published = 0;
   rqf::recording::Record record;
   while (true) {
     if (rqf::StopSignal() != 0)
@@ -245,6 +288,11 @@ rqf::Status ReplayDds(const Flags& flags, const CLI::App& app, rqf::RecordingRea
       }
       RQF_RETURN_IF_ERROR(WriteWithBackPressure(transitions.get(), batch, flags));
       ++batches;
+    } else if (record.has_command()) {
+      RQF_ASSIGN_OR_RETURN(rqf::OperatorCommand command, rqf::FromRecording(record.command()));
+      if (command.run_id() == header.run_id()) command.run_id(target_run);
+      RQF_RETURN_IF_ERROR(replay_command(command));
+      ++commands_published;
     } else if (record.has_episode()) {
       RQF_ASSIGN_OR_RETURN(rqf::EpisodeReport report, rqf::FromRecording(record.episode()));
       if (report.run_id() == header.run_id()) report.run_id(target_run);
@@ -271,13 +319,15 @@ rqf::Status ReplayDds(const Flags& flags, const CLI::App& app, rqf::RecordingRea
   RQF_RETURN_IF_ERROR(rqf::transport::ToStatus(episodes->WaitForAcknowledgments(seconds(flags.wait_s)),
                                     "waiting for the learner to acknowledge the episodes"));
   const double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
-  spdlog::info("rqf-replay: published {} transition batches and {} episode reports in {:.2f} s", batches,
-               reports, elapsed);
+  spdlog::info("rqf-replay: published {} transition batches, {} episode reports and {} operator commands in {:.2f} s",
+               batches, reports, commands_published, elapsed);
   std::printf(
       "{\"event\":\"final\",\"mode\":\"dds\",\"records\":%lld,\"batches_published\":%lld,"
-      "\"episodes_published\":%lld,\"controls_skipped\":%lld,\"closed_cleanly\":%s,\"truncated_tail\":%s,"
+      "\"episodes_published\":%lld,\"commands_published\":%lld,\"controls_skipped\":%lld,\"closed_cleanly\":%s,"
+      "\"truncated_tail\":%s,"
       "\"run_id\":\"%s\",\"seconds\":%.3f}\n",
-      (long long)records, (long long)batches, (long long)reports, (long long)controls_skipped,
+      (long long)records, (long long)batches, (long long)reports, (long long)commands_published,
+      (long long)controls_skipped,
       reader->closed_cleanly() ? "true" : "false", reader->truncated_tail() ? "true" : "false",
       target_run.c_str(), elapsed);
   std::fflush(stdout);

@@ -38,8 +38,12 @@ TEST(TopicTest, DefaultQosIsTheDesignedContract) {
 
   EXPECT_EQ(DefaultQos<EpisodeReport>().history, History::kKeepAll);
   EXPECT_EQ(DefaultQos<ProcessHeartbeat>().reliability, Reliability::kBestEffort);
-  for (Topic topic :
-       {Topic::kTransitions, Topic::kEpisodes, Topic::kParams, Topic::kControl, Topic::kStatus}) {
+  // A learner that starts after an operator's command was sent must not act on it.
+  EXPECT_EQ(DefaultQos<OperatorCommand>().durability, Durability::kVolatile);
+  EXPECT_EQ(DefaultQos<OperatorCommand>().reliability, Reliability::kReliable);
+  EXPECT_EQ(DefaultQos<CommandReply>().durability, Durability::kVolatile);
+  for (Topic topic : {Topic::kTransitions, Topic::kEpisodes, Topic::kParams, Topic::kControl, Topic::kStatus,
+                      Topic::kCommand, Topic::kCommandReply}) {
     EXPECT_TRUE(DefaultQos(topic).Validate().ok()) << TopicSuffix(topic);
   }
 }

@@ -209,7 +209,7 @@ TEST_F(RecordProcessTest, RecordsEverySampleOfTheRunExactlyAndExitsWhenTheContro
   EXPECT_EQ(recorded.header.run_id(), run_id);
   EXPECT_EQ(recorded.header.config_hash(), config_hash_);
   EXPECT_EQ(ConfigHash(recorded.header.config()), config_hash_);
-  ASSERT_EQ(recorded.header.topics_size(), 3);
+  ASSERT_EQ(recorded.header.topics_size(), 4);  // transitions, episodes, control, command
   EXPECT_EQ(recorded.header.topics(0).topic_name(), options_.topic_prefix + "transitions");
   EXPECT_EQ(recorded.header.topics(0).type_name(), "rqf::TransitionBatch");
   ExpectSameSamples(recorded, batches, episodes);

@@ -119,12 +119,42 @@ TEST(RecordingConvertTest, ControlSurvivesRecordingWithEveryListAndUnknownModes)
   }
 }
 
+// An operator's command with every field set to something other than its default.
+OperatorCommand FullCommand() {
+  OperatorCommand command;
+  command.run_id("run-7");
+  command.command_id("host-12-ab");
+  command.operator_name("me@host");
+  command.kind(kCommandGraph);
+  command.agent(3);
+  command.mode(kMalfunctionActionNoise);
+  command.sigma(0.25f);
+  command.graph_preset(kGraphPresetPaperAfter);
+  CommandEdge edge;
+  edge.i(1);
+  edge.j(2);
+  edge.w(0.5f);
+  command.graph_edges().push_back(edge);
+  return command;
+}
+
+TEST(RecordingConvertTest, OperatorCommandSurvivesRecording) {
+  const OperatorCommand command = FullCommand();
+  const StatusOr<OperatorCommand> back = FromRecording(ThroughBytes(ToRecording(command)));
+  ASSERT_TRUE(back.ok()) << back.status().ToString();
+  EXPECT_TRUE(*back == command);
+  recording::OperatorCommand odd = ToRecording(command);
+  odd.set_kind(300);
+  EXPECT_EQ(FromRecording(odd).status().code(), StatusCode::kDataLoss);
+}
+
 // A field added to idl/recording.proto but not to the conversion would stay at its default: these
 // samples set every field of the wire types to something other than the default.
 TEST(RecordingConvertTest, EveryRecordingFieldIsFilledFromAFullySetSample) {
   EXPECT_EQ(UnsetFields(ToRecording(testing::MakeBatch(3, 10))), "");
   EXPECT_EQ(UnsetFields(ToRecording(testing::MakeEpisode(13))), "");
   EXPECT_EQ(UnsetFields(ToRecording(testing::MakeControl(14))), "");
+  EXPECT_EQ(UnsetFields(ToRecording(FullCommand())), "");
 }
 
 TEST(RecordingConvertTest, EnumerationBeyondAnOctetIsDataLoss) {

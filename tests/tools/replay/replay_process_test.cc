@@ -21,6 +21,7 @@
 #include "common/config/config_loader.h"
 #include "common/transport/participant.h"
 #include "common/transport/writer.h"
+#include "idl/command.h"
 #include "tests/integration/child_process.h"
 #include "tests/integration/json_fields.h"
 #include "tests/tools/replay/replay_fixture.h"
@@ -123,6 +124,8 @@ class ReplayProcessTest : public ::testing::Test {
     EXPECT_EQ(replay.Wait(seconds(30)), 0) << replay.output();
     return final_line;
   }
+
+  void ExpectLockstepLearnerMatchesOffline(OfflineReplayResult* offline_result);
 
   static void StopRecorder(ChildProcess* recorder) {
     ASSERT_EQ(kill(recorder->pid(), SIGINT), 0);
@@ -238,8 +241,34 @@ TEST_F(ReplayProcessTest, RetargetRunReplaysTheRecordedRunAsTheLearnersRun) {
 // The learner process fed through DDS by rqf-replay (lockstep mode, a fresh learner: --retarget-run) and
 // the engine fed offline from the same file accept, reject and update alike, and end with the same weights
 // (read back from the checkpoint the learner writes when it is stopped).
-TEST_F(ReplayProcessTest, LearnerFedThroughDdsEndsWithTheWeightsOfTheOfflineReplay) {
-  testing::WriteSmallRunRecording(original_, testing::SmallRunRecords(/*episodes_per_actor=*/12));
+// The small run's records with an operator's command in the middle: the graph becomes PAPER_AFTER(1) after the
+// 6th episode report (the schedule's own switch comes at episode 12), and the command is there twice, as rqf-ctl
+// sends it again when a reply is slow.
+std::vector<recording::Record> RecordsWithAGraphCommand() {
+  std::vector<recording::Record> records = testing::SmallRunRecords(/*episodes_per_actor=*/12);
+  OperatorCommand command;
+  command.run_id(testing::kReplayRunId);
+  command.command_id("replay-test-graph");
+  command.operator_name("tester@host");
+  command.kind(kCommandGraph);
+  command.agent(1);
+  command.graph_preset(kGraphPresetPaperAfter);
+  recording::Record record;
+  *record.mutable_command() = ToRecording(command);
+  int episodes = 0;
+  for (size_t i = 0; i < records.size(); ++i) {
+    if (records[i].has_episode() && ++episodes == 6) {
+      record.set_receive_time_ns(records[i].receive_time_ns());
+      records.insert(records.begin() + long(i) + 1, {record, record});
+      break;
+    }
+  }
+  return records;
+}
+
+// Replays the recording at original_ offline and, into a real rqf-learner over DDS, in lockstep; the learner must
+// end with the offline replay's updates, env steps and weights (its final line and its final checkpoint).
+void ReplayProcessTest::ExpectLockstepLearnerMatchesOffline(OfflineReplayResult* offline_result) {
   LearnerEngineOptions offline_options;
   offline_options.run_id = testing::kReplayRunId;
   auto offline_engine = LearnerEngine::Create(testing::SmallRunConfig(), offline_options);
@@ -248,6 +277,7 @@ TEST_F(ReplayProcessTest, LearnerFedThroughDdsEndsWithTheWeightsOfTheOfflineRepl
   ASSERT_TRUE(reader.ok());
   const auto offline = ReplayOffline(reader->get(), offline_engine->get());
   ASSERT_TRUE(offline.ok()) << offline.status().ToString();
+  *offline_result = *offline;
 
   const auto run_dir = dir_ / "learner_run";
   std::vector<std::string> learner_args = {
@@ -291,6 +321,35 @@ TEST_F(ReplayProcessTest, LearnerFedThroughDdsEndsWithTheWeightsOfTheOfflineRepl
   ASSERT_TRUE(status.ok()) << status.ToString();
   EXPECT_EQ((*restored)->Stats().updates, offline->updates);
   EXPECT_EQ(WeightsHash((*restored)->CurrentWeights()), offline->weights_hash);
+}
+
+TEST_F(ReplayProcessTest, LearnerFedThroughDdsEndsWithTheWeightsOfTheOfflineReplay) {
+  testing::WriteSmallRunRecording(original_, testing::SmallRunRecords(/*episodes_per_actor=*/12));
+  OfflineReplayResult offline;
+  ExpectLockstepLearnerMatchesOffline(&offline);
+}
+
+TEST_F(ReplayProcessTest, ALearnerFedARecordedCommandInLockstepEndsWithTheWeightsOfTheOfflineReplay) {
+  testing::WriteSmallRunRecording(original_, testing::SmallRunRecords(/*episodes_per_actor=*/12));
+  OfflineReplayResult without;
+  {
+    LearnerEngineOptions options;
+    options.run_id = testing::kReplayRunId;
+    auto engine = LearnerEngine::Create(testing::SmallRunConfig(), options);
+    ASSERT_TRUE(engine.ok());
+    auto reader = RecordingReader::Open(original_);
+    ASSERT_TRUE(reader.ok());
+    auto replayed = ReplayOffline(reader->get(), engine->get());
+    ASSERT_TRUE(replayed.ok()) << replayed.status().ToString();
+    without = *replayed;
+  }
+  std::filesystem::remove(original_);
+  testing::WriteSmallRunRecording(original_, RecordsWithAGraphCommand());
+  OfflineReplayResult with;
+  ExpectLockstepLearnerMatchesOffline(&with);
+  EXPECT_EQ(with.commands, 2);
+  EXPECT_EQ(with.commands_applied, 1) << "the repeat is a duplicate";
+  EXPECT_NE(with.weights_hash, without.weights_hash) << "the command changed the updates between episodes 6 and 12";
 }
 
 TEST_F(ReplayProcessTest, MissingForeignAndCorruptFilesGiveTheirExitCodes) {
