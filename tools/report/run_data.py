@@ -83,8 +83,12 @@ class RunData:
         self.total_episodes = int(self.config.first("total_training_episodes", 0))
         self.final_test_episodes = int(self.config.path("evaluation.final_test_episodes", 0))
         self.malfunctions = malfunction_episodes(self.config)
-        self.complete = is_complete(self.run_dir)
         self.rounds = self._read_eval()
+        # A run directory of CSVs alone (docs/results/) has no learner.log: there the end-of-training final test
+        # in eval.csv says that the run reached its end.
+        self.complete = is_complete(self.run_dir) or (
+            not os.path.isfile(os.path.join(self.run_dir, LEARNER_LOG)) and self.final_test_episodes > 0
+            and any(r.final_test and r.global_episode >= self.total_episodes for r in self.rounds))
 
     def _read_eval(self):
         path = os.path.join(self.run_dir, EVAL_FILE)

@@ -15,6 +15,7 @@ sys.path.insert(0, os.environ.get("RQF_REPORT_DIR", os.path.join(os.path.dirname
 import learner_curves  # noqa: E402
 import paper_settings  # noqa: E402
 import recovery  # noqa: E402
+import run_data  # noqa: E402
 import run_groups  # noqa: E402
 import seed_statistics  # noqa: E402
 import textproto  # noqa: E402
@@ -176,6 +177,36 @@ class RunLabelTest(unittest.TestCase):
             run.label = run_groups.run_label(run)
             runs.append(run)
         self.assertEqual(list(run_groups.group_runs(runs)), ["IQF", "RQF", "SUM", "RQF_C0"])
+
+
+class RunCompletenessTest(unittest.TestCase):
+    """A run is complete when its learner logged the end or, in a folder of its CSVs alone (docs/results/), when
+    eval.csv holds the end-of-training final test."""
+
+    def write_run(self, directory, rounds, log=None):
+        os.makedirs(directory)
+        with open(os.path.join(directory, "run_id"), "w") as f:
+            f.write("r\n")
+        with open(os.path.join(directory, "config.textproto"), "w") as f:
+            f.write("total_training_episodes: 200\nevaluation { final_test_episodes: 10 }\n")
+        with open(os.path.join(directory, "eval.csv"), "w", newline="") as f:
+            writer = csv.writer(f)
+            writer.writerow(run_data.EVAL_COLUMNS)
+            for n, (episode, final) in enumerate(rounds, 1):
+                writer.writerow([n, episode, n, 10, 1.0, 0.5, 1.0, 1.0, 100, int(final), 0])
+        if log is not None:
+            with open(os.path.join(directory, "learner.log"), "w") as f:
+                f.write(log)
+
+    def test_the_final_test_at_the_end_completes_a_run_of_csvs_alone(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            self.write_run(os.path.join(tmp, "done"), [(100, False), (200, True)])
+            self.write_run(os.path.join(tmp, "stopped"), [(100, False), (150, False)])
+            self.write_run(os.path.join(tmp, "logged"), [(100, False), (200, True)], log="learner: stop requested\n")
+            self.assertTrue(run_data.RunData(os.path.join(tmp, "done")).complete)
+            self.assertFalse(run_data.RunData(os.path.join(tmp, "stopped")).complete)
+            # With a log, the log decides.
+            self.assertFalse(run_data.RunData(os.path.join(tmp, "logged")).complete)
 
 
 class LearnerCurvesTest(unittest.TestCase):
