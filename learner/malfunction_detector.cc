@@ -12,7 +12,7 @@ void MalfunctionDetector::Average::Add(double value, double span) {
 }
 
 MalfunctionDetector::JointModel::JointModel() {
-  for (int i = 0; i < 3; ++i) covariance[i][i] = 100.0;
+  for (int i = 0; i < kRegressors; ++i) covariance[i][i] = 100.0;
 }
 
 MalfunctionDetector::MalfunctionDetector(MalfunctionDetectorOptions options)
@@ -23,35 +23,51 @@ void MalfunctionDetector::OnTransition(const std::vector<JointTransition>& joint
   for (int j = 0; j < n; ++j) {
     for (int k = 0; k < 2; ++k) {
       JointModel& m = agents_[j][k];
-      const std::array<double, 3> x = {joints[j].action[k], joints[j].velocity[k], 1.0};
-      const double y = joints[j].next_velocity[k] - joints[j].velocity[k];  // Δv
+      const int o = 1 - k;  // the leg's other joint
+      const JointTransition& t = joints[j];
+      const std::array<double, kRegressors> x = {t.action[k], t.action[o], t.velocity[k], t.velocity[o],
+                                                 t.angle[k],  t.angle[o],  1.0};
+      const double y = t.next_velocity[k] - t.velocity[k];  // Δv
       double prediction = 0;
-      for (int i = 0; i < 3; ++i) prediction += m.theta[i] * x[i];
+      for (int i = 0; i < kRegressors; ++i) prediction += m.theta[i] * x[i];
       const double error = y - prediction;  // a priori: before the model sees this sample
       if (m.samples > 0) {  // the first sample's error only measures the zero initial model
         m.fast_error.Add(error * error, options_.fast_samples);
         m.slow_error.Add(error * error, options_.slow_samples);
+        m.fast_error_action.Add(error * x[0], options_.fast_samples);
       }
+      m.fast_action_square.Add(x[0] * x[0], options_.fast_samples);
+      m.slow_action_square.Add(x[0] * x[0], options_.slow_samples);
       const double activity = std::abs(joints[j].velocity[k]);
       m.fast_activity.Add(activity, options_.fast_samples);
       m.slow_activity.Add(activity, options_.slow_samples);
       // RLS: k = P x / (1 + x' P x); theta += k e; P = P - k x' P.
-      std::array<double, 3> px{};
-      for (int r = 0; r < 3; ++r) {
-        for (int c = 0; c < 3; ++c) px[r] += m.covariance[r][c] * x[c];
+      std::array<double, kRegressors> px{};
+      for (int r = 0; r < kRegressors; ++r) {
+        for (int c = 0; c < kRegressors; ++c) px[r] += m.covariance[r][c] * x[c];
       }
       double denominator = 1.0;
-      for (int i = 0; i < 3; ++i) denominator += x[i] * px[i];
-      std::array<double, 3> gain{};
-      for (int i = 0; i < 3; ++i) gain[i] = px[i] / denominator;
-      for (int i = 0; i < 3; ++i) m.theta[i] += gain[i] * error;
-      for (int r = 0; r < 3; ++r) {
-        for (int c = 0; c < 3; ++c) m.covariance[r][c] -= gain[r] * px[c];
+      for (int i = 0; i < kRegressors; ++i) denominator += x[i] * px[i];
+      std::array<double, kRegressors> gain{};
+      for (int i = 0; i < kRegressors; ++i) gain[i] = px[i] / denominator;
+      for (int i = 0; i < kRegressors; ++i) m.theta[i] += gain[i] * error;
+      for (int r = 0; r < kRegressors; ++r) {
+        for (int c = 0; c < kRegressors; ++c) m.covariance[r][c] -= gain[r] * px[c];
       }
 
       ++m.samples;
     }
   }
+}
+
+double MalfunctionDetector::GainEvidence(const JointModel& m) {
+  constexpr double kMinShare = 0.1;  // of the actions' slow mean square, and of the error's slow RMS
+  const double fast_a2 = m.fast_action_square.value(), slow_a2 = m.slow_action_square.value();
+  const double gain = m.theta[0];
+  if (fast_a2 < kMinShare * slow_a2 || slow_a2 <= 0) return 1.0;  // the recorded actions stopped varying
+  if (std::abs(gain) * std::sqrt(slow_a2) < kMinShare * std::sqrt(m.slow_error.value())) return 1.0;
+  const double ratio = 1.0 + m.fast_error_action.value() / (gain * fast_a2);
+  return 1.0 / std::max(ratio, 0.1);
 }
 
 double MalfunctionDetector::AgentEvidence(int agent) const {
@@ -61,7 +77,7 @@ double MalfunctionDetector::AgentEvidence(int agent) const {
     if (m.samples < 2) continue;
     const double error_ratio = (m.fast_error.value() + kFloor) / (m.slow_error.value() + kFloor);
     const double activity_ratio = (m.slow_activity.value() + kFloor) / (m.fast_activity.value() + kFloor);
-    evidence = std::max({evidence, error_ratio, activity_ratio});
+    evidence = std::max({evidence, error_ratio, activity_ratio, GainEvidence(m)});
   }
   return evidence;
 }

@@ -10,15 +10,23 @@
 //   (the ε decay, learning) is absorbed; a drop of several standard deviations that lasts is not.
 //
 // Who — per agent j and joint k (hip, ankle), a model of how the joint responds to its action, fitted online
-// on the replayed transitions: Δv = v'_k - v_k ≈ θ · [a_k, v_k, 1] (recursive least squares, no forgetting: the
+// on the replayed transitions: Δv = v'_k - v_k ≈ θ · x, x = [a_k, a_o, v_k, v_o, q_k, q_o, 1] with o the leg's
+// other joint and q the joint angles (the leg's coupling and its joint-limit and gravity terms: the better the
+// healthy response is explained, the more a change of it stands out) (recursive least squares, no forgetting: the
 // response is physics, which only a malfunction changes, so the model keeps the healthy response and its error
 // stays high after one; with forgetting the covariance blew up once a gait made a and v nearly collinear).
 // Two exponentially weighted averages of each quantity, fast (span `fast_samples`) and slow (`slow_samples`):
-//   response error   e = Δv - θ · [a_k, v_k, 1] before the update; its mean square rises when the motion no
+//   response error   e = Δv - θ · x before the update; its mean square rises when the motion no
 //                    longer follows the action (inverted: the opposite sign; noisy: added variance)
 //   joint activity   |v_k|; it falls when the leg stops being driven (zero_action: whatever the recorded
 //                    action says) or is held (locked_joint)
-// The agent's evidence is the larger of fast/slow error ratio and slow/fast activity ratio over its joints. At an
+//   response gain    r = 1 + E_fast[e a] / (θ_a E_fast[a²]): the joint's recent gain from action to motion as a
+//                    fraction of its fitted one (the residual of a least-squares fit is uncorrelated with the
+//                    action, so r ≈ 1 while healthy; held: 0; inverted: −1). Its evidence is 1 / max(r, 0.1),
+//                    counted only while the recent actions vary (E_fast[a²] ≥ 10% of E_slow[a²]) and the fitted
+//                    gain explains a share of the motion (|θ_a| √E_slow[a²] ≥ 10% of the error's √E_slow[e²])
+// The agent's evidence is the largest of fast/slow error ratio, slow/fast activity ratio and gain evidence over its
+// joints. At an
 // alarm the agent with the largest evidence is named if it is at least `min_evidence` and `min_margin` times the
 // second largest; otherwise the detector waits (up to `identify_within_episodes`) for the evidence to separate.
 // Strong evidence raises the alarm by itself: one agent's evidence at or above `strong_evidence` (and
@@ -67,6 +75,7 @@ struct Detection {
 
 // One agent's two joints at one transition: the joints' angular velocities before and after, and the actions.
 struct JointTransition {
+  std::array<double, 2> angle{};          // q_k (rad), hip then ankle (obs_index::kHipAngle, kAnkleAngle), before
   std::array<double, 2> velocity{};       // v_k (rad/s), hip then ankle (obs_index::kHipVelocity, kAnkleVelocity)
   std::array<double, 2> next_velocity{};  // v'_k
   std::array<double, 2> action{};         // a_k, as recorded in replay
@@ -97,16 +106,19 @@ class MalfunctionDetector {
     void Add(double value, double span);
     double value() const { return weight > 0 ? sum / weight : 0; }
   };
-  // Recursive least squares of Δv on [a, v, 1] for one joint.
+  // Recursive least squares of Δv on x = [a_k, a_o, v_k, v_o, q_k, q_o, 1] for one joint.
+  static constexpr int kRegressors = 7;
   struct JointModel {
-    std::array<double, 3> theta{};
-    std::array<std::array<double, 3>, 3> covariance{};  // P, starts at 100 I
+    std::array<double, kRegressors> theta{};  // theta[0]: the gain from the joint's own action
+    std::array<std::array<double, kRegressors>, kRegressors> covariance{};  // P, starts at 100 I
     Average fast_error, slow_error, fast_activity, slow_activity;
+    Average fast_error_action, fast_action_square, slow_action_square;  // E[e a], E[a²] (the response gain)
     int64_t samples = 0;
     JointModel();
   };
 
   double AgentEvidence(int agent) const;
+  static double GainEvidence(const JointModel& m);  // 1 / max(r, 0.1), or 1 where the gain says nothing
 
   MalfunctionDetectorOptions options_;
   std::vector<std::array<JointModel, 2>> agents_;

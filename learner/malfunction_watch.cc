@@ -59,6 +59,7 @@ void MalfunctionWatch::Observe(const TransitionBatch& batch) {
     for (int j = 0; j < n; ++j) {
       const size_t obs = size_t((t * n + j) * obs_dim), action = size_t((t * n + j) * action_dim);
       JointTransition& joint = joints_[size_t(j)];
+      joint.angle = {batch.obs()[obs + kHipAngleIndex], batch.obs()[obs + kAnkleAngleIndex]};
       joint.velocity = {batch.obs()[obs + kHipVelocityIndex], batch.obs()[obs + kAnkleVelocityIndex]};
       joint.next_velocity = {batch.next_obs()[obs + kHipVelocityIndex], batch.next_obs()[obs + kAnkleVelocityIndex]};
       joint.action = {batch.actions()[action], batch.actions()[action + 1]};

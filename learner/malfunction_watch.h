@@ -1,6 +1,6 @@
 // MalfunctionWatch: the learner's use of its MalfunctionDetector (config `detection`, idl/config.proto). It turns
-// every accepted transition batch into the detector's per-agent joint transitions (the hip and ankle velocities
-// of each agent's observation before and after the step, and its recorded actions), passes on the training
+// every accepted transition batch into the detector's per-agent joint transitions (the hip and ankle angles before
+// the step and velocities before and after it, from each agent's observation, and its recorded actions), passes on the training
 // episodes' team returns, and at a detection gives the graph to apply: graph_on_detection, PAPER_AFTER of the
 // named agent when that preset leaves the agent out (the default).
 //
@@ -22,8 +22,10 @@
 
 namespace rqf {
 
-// Where a joint's angular velocity sits in an agent's observation: obs_index::kHipVelocity and kAnkleVelocity
-// of actor/ant_env.h (hip at 2, ankle at 3).
+// Where a joint's angle and angular velocity sit in an agent's observation: obs_index::kHipAngle, kAnkleAngle,
+// kHipVelocity and kAnkleVelocity of actor/ant_env.h.
+inline constexpr int kHipAngleIndex = 0;
+inline constexpr int kAnkleAngleIndex = 1;
 inline constexpr int kHipVelocityIndex = 2;
 inline constexpr int kAnkleVelocityIndex = 3;
 

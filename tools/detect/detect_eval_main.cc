@@ -79,6 +79,7 @@ class Episodes {
       const JointObservation& before = env_.observations();
       for (int j = 0; j < kNumAgents; ++j) {
         for (int i = 0; i < kObsDim; ++i) observations(i, j) = before[j][i];
+        joints[j].angle = {before[j][obs_index::kHipAngle], before[j][obs_index::kAnkleAngle]};
         joints[j].velocity = {before[j][obs_index::kHipVelocity], before[j][obs_index::kAnkleVelocity]};
       }
       policy_.Act(observations, exploration_, rng_, &actions);
@@ -154,10 +155,13 @@ Status Main(const Options& o) {
           c.named = d->agent;
         }
       }
-      spdlog::info("{} of agent {}: {}", mode, agent,
+      std::string evidence;
+      for (double v : detector.evidence()) evidence += fmt::format("{}{:.2f}", evidence.empty() ? "" : " ", v);
+      spdlog::info("{} of agent {}: {} (evidence per agent at the end: {}; return statistic {:.1f})", mode, agent,
                    c.early ? "a false alarm before it"
                            : c.delay ? fmt::format("agent {} named after {} episodes", c.named, *c.delay)
-                                     : std::string("not detected"));
+                                     : std::string("not detected"),
+                   evidence, detector.statistic());
       cases.push_back(c);
     }
   }
