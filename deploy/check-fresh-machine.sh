@@ -32,6 +32,8 @@ mkdir -p "$root" "$log_dir"
 mounted=()
 cleanup() {
   for ((i = ${#mounted[@]} - 1; i >= 0; i--)); do umount -l "${mounted[$i]}" 2>/dev/null || true; done
+  # And what the commands mounted inside the root (the multihost test's network namespaces under run/netns).
+  findmnt -rn -o TARGET | grep "^$root/" | sort -r | while read -r target; do umount -l "$target" 2>/dev/null || true; done
   if [ "$keep" -eq 0 ]; then rm -rf "$root"; fi
 }
 trap cleanup EXIT
