@@ -345,14 +345,14 @@ CommandReply LearnerEngine::ApplyCommand(const OperatorCommand& command) {
   reply.run_id(options_.run_id);
   reply.command_id(command.command_id());
   StatusOr<OperatorRequest> request = ParseOperatorCommand(command, options_.run_id, options_.shape.num_agents);
-  const CommandReply* first = nullptr;
+  std::optional<std::string> first_message;  // of the first reply to this command id, if it was applied before
   if (request.ok()) {
     std::lock_guard<std::mutex> lock(mu_);
-    first = commands_.Find(command.command_id());
+    if (const CommandReply* first = commands_.Find(command.command_id())) first_message = first->message();
   }
   // A checkpoint is written before mu_ is taken: WriteCheckpoint takes the update lock, which comes first.
   StatusOr<std::filesystem::path> checkpoint = FailedPreconditionError("no checkpoint was asked for");
-  if (request.ok() && first == nullptr && request->kind == OperatorRequest::Kind::kCheckpoint) {
+  if (request.ok() && !first_message && request->kind == OperatorRequest::Kind::kCheckpoint) {
     checkpoint = options_.run_dir.empty()
                      ? StatusOr<std::filesystem::path>(FailedPreconditionError("the learner has no run directory"))
                      : WriteCheckpoint();
@@ -362,9 +362,9 @@ CommandReply LearnerEngine::ApplyCommand(const OperatorCommand& command) {
   if (!request.ok()) {
     reply.result(kReplyRejected);
     reply.message(request.status().message());
-  } else if (first != nullptr) {
+  } else if (first_message) {
     reply.result(kReplyDuplicate);
-    reply.message(first->message());
+    reply.message(*first_message);
   } else if (request->kind == OperatorRequest::Kind::kCheckpoint) {
     reply.result(checkpoint.ok() ? kReplyApplied : kReplyFailed);
     reply.message(checkpoint.ok() ? "checkpoint " + checkpoint->string()

@@ -266,16 +266,21 @@ std::vector<recording::Record> RecordsWithAGraphCommand() {
   return records;
 }
 
+// The offline replay of the recording at `path` into a fresh engine of the small run, kept in *engine.
+StatusOr<OfflineReplayResult> ReplaySmallRunOffline(const std::filesystem::path& path,
+                                                    std::unique_ptr<LearnerEngine>* engine) {
+  LearnerEngineOptions options;
+  options.run_id = testing::kReplayRunId;
+  RQF_ASSIGN_OR_RETURN(*engine, LearnerEngine::Create(testing::SmallRunConfig(), options));
+  RQF_ASSIGN_OR_RETURN(std::unique_ptr<RecordingReader> reader, RecordingReader::Open(path));
+  return ReplayOffline(reader.get(), engine->get());
+}
+
 // Replays the recording at original_ offline and, into a real rqf-learner over DDS, in lockstep; the learner must
 // end with the offline replay's updates, env steps and weights (its final line and its final checkpoint).
 void ReplayProcessTest::ExpectLockstepLearnerMatchesOffline(OfflineReplayResult* offline_result) {
-  LearnerEngineOptions offline_options;
-  offline_options.run_id = testing::kReplayRunId;
-  auto offline_engine = LearnerEngine::Create(testing::SmallRunConfig(), offline_options);
-  ASSERT_TRUE(offline_engine.ok());
-  auto reader = RecordingReader::Open(original_);
-  ASSERT_TRUE(reader.ok());
-  const auto offline = ReplayOffline(reader->get(), offline_engine->get());
+  std::unique_ptr<LearnerEngine> offline_engine;
+  const auto offline = ReplaySmallRunOffline(original_, &offline_engine);
   ASSERT_TRUE(offline.ok()) << offline.status().ToString();
   *offline_result = *offline;
 
@@ -306,7 +311,7 @@ void ReplayProcessTest::ExpectLockstepLearnerMatchesOffline(OfflineReplayResult*
   std::printf("[ MEASURED ] offline: %lld updates, weights hash %016llx; learner final line: %s\n",
               (long long)offline->updates, (unsigned long long)offline->weights_hash, final_line.c_str());
   EXPECT_EQ(JsonNumber(final_line, "updates").value_or(-1), double(offline->updates));
-  EXPECT_EQ(JsonNumber(final_line, "env_steps").value_or(-1), double((*offline_engine)->Stats().env_steps));
+  EXPECT_EQ(JsonNumber(final_line, "env_steps").value_or(-1), double(offline_engine->Stats().env_steps));
   EXPECT_EQ(JsonNumber(final_line, "rejected_total").value_or(-1), double(offline->batches_rejected));
   char offline_hash[17];
   std::snprintf(offline_hash, sizeof(offline_hash), "%016llx", (unsigned long long)offline->weights_hash);
@@ -331,25 +336,16 @@ TEST_F(ReplayProcessTest, LearnerFedThroughDdsEndsWithTheWeightsOfTheOfflineRepl
 
 TEST_F(ReplayProcessTest, ALearnerFedARecordedCommandInLockstepEndsWithTheWeightsOfTheOfflineReplay) {
   testing::WriteSmallRunRecording(original_, testing::SmallRunRecords(/*episodes_per_actor=*/12));
-  OfflineReplayResult without;
-  {
-    LearnerEngineOptions options;
-    options.run_id = testing::kReplayRunId;
-    auto engine = LearnerEngine::Create(testing::SmallRunConfig(), options);
-    ASSERT_TRUE(engine.ok());
-    auto reader = RecordingReader::Open(original_);
-    ASSERT_TRUE(reader.ok());
-    auto replayed = ReplayOffline(reader->get(), engine->get());
-    ASSERT_TRUE(replayed.ok()) << replayed.status().ToString();
-    without = *replayed;
-  }
+  std::unique_ptr<LearnerEngine> engine;
+  const auto without = ReplaySmallRunOffline(original_, &engine);
+  ASSERT_TRUE(without.ok()) << without.status().ToString();
   std::filesystem::remove(original_);
   testing::WriteSmallRunRecording(original_, RecordsWithAGraphCommand());
   OfflineReplayResult with;
   ExpectLockstepLearnerMatchesOffline(&with);
   EXPECT_EQ(with.commands, 2);
   EXPECT_EQ(with.commands_applied, 1) << "the repeat is a duplicate";
-  EXPECT_NE(with.weights_hash, without.weights_hash) << "the command changed the updates between episodes 6 and 12";
+  EXPECT_NE(with.weights_hash, without->weights_hash) << "the command changed the updates between episodes 6 and 12";
 }
 
 TEST_F(ReplayProcessTest, MissingForeignAndCorruptFilesGiveTheirExitCodes) {
