@@ -9,7 +9,7 @@
 //
 //   rqf-detect-eval --checkpoint runs/X/checkpoints/ckpt-00010000.pb [--before 400] [--after 100]
 //                   [--healthy 10000] [--epsilon 0.05] [--seed 1]
-//   rqf-detect-eval --run-dir runs/X   (its newest checkpoint)
+//   rqf-detect-eval --run-dir runs/X   (its newest checkpoint) [--modes noisy:0.3 ...]
 //
 // Exit codes: 0 measured (whatever the numbers); 2 usage or an unreadable checkpoint; 1 a runtime failure.
 #include <CLI/CLI.hpp>
@@ -45,6 +45,7 @@ struct Options {
   int64_t healthy = 10000;
   double epsilon = 0.05;
   uint64_t seed = 1;
+  std::vector<std::string> modes = {"zero_action", "locked_joint", "inverted", "noisy:0.3"};
 };
 
 // The acting side of one evaluation: the checkpoint's policy in the run's environment.
@@ -135,7 +136,7 @@ Status Main(const Options& o) {
              path.string(), ckpt.counters().updates(), config::LearnerConfig::Algorithm_Name(ckpt.config().learner().algorithm()),
              o.epsilon, o.before, o.after, o.healthy);
 
-  const std::vector<std::string> modes = {"zero_action", "locked_joint", "inverted", "noisy:0.3"};
+  const std::vector<std::string> modes = o.modes;
   std::vector<Case> cases;
   uint64_t case_seed = o.seed * 1000;
   for (const std::string& mode : modes) {
@@ -219,6 +220,8 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0, 10000000));
   app.add_option("--epsilon", o.epsilon, "The actors' epsilon")->check(CLI::Range(0.0, 1.0));
   app.add_option("--seed", o.seed, "Seed of the environments and the exploration");
+  app.add_option("--modes", o.modes, "The malfunction modes to measure (default: all four)")
+      ->check(CLI::IsMember({"zero_action", "locked_joint", "inverted", "noisy:0.3"}));
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
