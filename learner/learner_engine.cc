@@ -377,10 +377,7 @@ CommandReply LearnerEngine::ApplyCommand(const OperatorCommand& command) {
   // A rejected command changed nothing, so there is nothing to protect from a repeat.
   if (reply.result() == kReplyApplied || reply.result() == kReplyFailed) commands_.Remember(reply);
 
-  const char* result = reply.result() == kReplyApplied     ? "applied"
-                       : reply.result() == kReplyDuplicate ? "duplicate"
-                       : reply.result() == kReplyFailed    ? "failed"
-                                                           : "rejected";
+  const char* result = ReplyResultName(reply.result());
   const std::string text = fmt::format("learner: episode {}: operator '{}' command {} ({}) {}: {}", global_episodes_,
                                        command.operator_name(), command.command_id(), CommandKindName(command.kind()),
                                        result, reply.message());

@@ -30,6 +30,20 @@ StatusOr<config::MalfunctionConfig::Mode> ModeOfWire(uint8_t mode) {
 
 }  // namespace
 
+const char* ReplyResultName(uint8_t result) {
+  switch (result) {
+    case kReplyApplied:
+      return "applied";
+    case kReplyDuplicate:
+      return "duplicate";
+    case kReplyRejected:
+      return "rejected";
+    case kReplyFailed:
+      return "failed";
+  }
+  return "unknown";
+}
+
 std::string_view CommandKindName(uint8_t kind) {
   switch (kind) {
     case kCommandStatus:

@@ -33,6 +33,9 @@ struct OperatorRequest {
   std::string Describe() const;
 };
 
+// "applied", "duplicate", "rejected", "failed" (kReply*); "unknown" for any other value.
+const char* ReplyResultName(uint8_t result);
+
 // "status", "malfunction", ...; "unknown" for any other value.
 std::string_view CommandKindName(uint8_t kind);
 

@@ -100,18 +100,4 @@ StatusOr<OperatorCommand> BuildCommand(const CommandArgs& args, const std::strin
   return command;
 }
 
-const char* ReplyResultName(uint8_t result) {
-  switch (result) {
-    case kReplyApplied:
-      return "applied";
-    case kReplyDuplicate:
-      return "duplicate";
-    case kReplyRejected:
-      return "rejected";
-    case kReplyFailed:
-      return "failed";
-  }
-  return "unknown";
-}
-
 }  // namespace rqf::ctl

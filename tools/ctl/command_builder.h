@@ -29,7 +29,4 @@ StatusOr<OperatorCommand> BuildCommand(const CommandArgs& args, const std::strin
 // "i:j:w,..." as edges. kInvalidArgument naming the entry that is not i:j:w with integers i, j and a number w.
 StatusOr<std::vector<CommandEdge>> ParseEdges(const std::string& text);
 
-// "applied", "duplicate", "rejected", "failed".
-const char* ReplyResultName(uint8_t result);
-
 }  // namespace rqf::ctl

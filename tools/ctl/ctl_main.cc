@@ -47,6 +47,7 @@
 #include "common/transport/writer.h"
 #include "idl/command.h"
 #include "idl/control.h"
+#include "learner/operator_command.h"
 #include "learner/run_identity.h"
 #include "tools/ctl/command_builder.h"
 
@@ -146,7 +147,7 @@ void PrintReply(const rqf::CommandReply& reply) {
   line.Add("event", "reply")
       .Add("command_id", reply.command_id())
       .Add("run_id", reply.run_id())
-      .Add("result", rqf::ctl::ReplyResultName(reply.result()))
+      .Add("result", rqf::ReplyResultName(reply.result()))
       .Add("message", reply.message())
       .Raw("status", reply.status_json().empty() ? "null" : reply.status_json());
   line.Print();
@@ -161,16 +162,15 @@ rqf::Status RunCtl(const Flags& flags, const CLI::App& app) {
   // The syntax before joining, so that a typo exits 2 at once.
   const std::string command_id = flags.command_id.empty() ? NewCommandId() : flags.command_id;
   const std::string operator_name = flags.operator_name.empty() ? DefaultOperator() : flags.operator_name;
-  RQF_RETURN_IF_ERROR(rqf::ctl::BuildCommand(flags.command, run_id.empty() ? "?" : run_id, command_id, operator_name)
-                          .status());
+  RQF_ASSIGN_OR_RETURN(rqf::OperatorCommand command,
+                       rqf::ctl::BuildCommand(flags.command, run_id, command_id, operator_name));
 
   std::unique_ptr<rqf::transport::Participant> participant;
   RQF_RETURN_IF_ERROR(FromTransport(rqf::transport::Participant::Create(dds, &participant), "joining DDS"));
   if (run_id.empty()) {
     RQF_ASSIGN_OR_RETURN(run_id, DiscoverRunId(*participant, deadline));
+    command.run_id(run_id);
   }
-  RQF_ASSIGN_OR_RETURN(rqf::OperatorCommand command,
-                       rqf::ctl::BuildCommand(flags.command, run_id, command_id, operator_name));
 
   std::unique_ptr<rqf::transport::Reader<rqf::CommandReply>> replies;
   std::unique_ptr<rqf::transport::Writer<rqf::OperatorCommand>> commands;
