@@ -70,9 +70,23 @@ double MalfunctionDetector::GainEvidence(const JointModel& m) {
   return 1.0 / std::max(ratio, 0.1);
 }
 
+namespace {
+constexpr double kFloor = 1e-9;  // keeps ratios finite for a joint that never moved or never erred
+}  // namespace
+
+double MalfunctionDetector::NoiseEvidence(const std::array<JointModel, 2>& leg) const {
+  double rise = 0;  // the mean over the joints of fast/slow error ratio, minus 1
+  for (const JointModel& m : leg) {
+    if (m.samples < 2) return 1.0;
+    rise += 0.5 * ((m.fast_error.value() + kFloor) / (m.slow_error.value() + kFloor) - 1.0);
+  }
+  constexpr double kAtNoiseRise = 4.0;  // the evidence at a rise of noise_rise (the default strong_evidence)
+  const double half = 0.5 * options_.noise_rise;
+  return 1.0 + (kAtNoiseRise - 1.0) * std::max(0.0, rise - half) / half;
+}
+
 double MalfunctionDetector::AgentEvidence(int agent) const {
-  constexpr double kFloor = 1e-9;  // keeps ratios finite for a joint that never moved or never erred
-  double evidence = 0;
+  double evidence = NoiseEvidence(agents_[agent]);
   for (const JointModel& m : agents_[agent]) {
     if (m.samples < 2) continue;
     const double error_ratio = (m.fast_error.value() + kFloor) / (m.slow_error.value() + kFloor);
@@ -140,6 +154,10 @@ std::optional<Detection> MalfunctionDetector::OnEpisode(int64_t episode, double 
   if (stands_out && best_value >= options_.min_evidence) {
     Detection detection{episode, *alarm_episode_, best, alarm_statistic_, best_value, second, alarm_by_evidence_};
     detections_.push_back(detection);
+    // The named leg's broken response becomes its new normal: its models and averages start again, so the same
+    // malfunction is not named a second time when the detector re-arms, while a further change (another mode,
+    // a repair) still can be.
+    agents_[best] = {JointModel(), JointModel()};
     alarm_episode_.reset();
     cusum_ = 0;
     strong_streak_ = 0;

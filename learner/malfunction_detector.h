@@ -25,8 +25,14 @@
 //                    action, so r ≈ 1 while healthy; held: 0; inverted: −1). Its evidence is 1 / max(r, 0.1),
 //                    counted only while the recent actions vary (E_fast[a²] ≥ 10% of E_slow[a²]) and the fitted
 //                    gain explains a share of the motion (|θ_a| √E_slow[a²] ≥ 10% of the error's √E_slow[e²])
+//   added noise      R = the mean over the leg's two joints of the fast/slow error ratio. Noise on the actions
+//                    (noisy) adds variance to both joints' motion at once, by as little as 20-80% where the
+//                    healthy response is already hard to predict (Ant's contacts); the mean of two joints halves
+//                    the healthy scatter of the ratio. Its evidence rises linearly from 1 at R = 1 + noise_rise/2
+//                    to 4 (the default strong_evidence) at R = 1 + noise_rise, and on; a healthy leg's R
+//                    stayed below 1.12 in rqf-detect-eval's healthy episodes
 // The agent's evidence is the largest of fast/slow error ratio, slow/fast activity ratio and gain evidence over its
-// joints. At an
+// joints, and its noise evidence. At an
 // alarm the agent with the largest evidence is named if it is at least `min_evidence` and `min_margin` times the
 // second largest; otherwise the detector waits (up to `identify_within_episodes`) for the evidence to separate.
 // Strong evidence raises the alarm by itself: one agent's evidence at or above `strong_evidence` (and
@@ -59,7 +65,9 @@ struct MalfunctionDetectorOptions {
   int64_t identify_within_episodes = 200;  // after an alarm, how long to wait for the evidence
   double strong_evidence = 4.0;     // evidence that raises the alarm without the return ...
   int64_t strong_episodes = 5;      // ... when it lasts this many episodes in a row
-  // After a detection the detector re-arms (a second malfunction is a second detection) after this many episodes.
+  double noise_rise = 0.2;          // the leg's error-variance rise that is strong evidence of added noise
+  // After a detection the detector re-arms (a second malfunction is a second detection) after this many episodes;
+  // the named leg's response is learnt anew from the detection on, so its lasting malfunction is not named again.
   int64_t rearm_episodes = 1000;
 };
 
@@ -119,6 +127,7 @@ class MalfunctionDetector {
 
   double AgentEvidence(int agent) const;
   static double GainEvidence(const JointModel& m);  // 1 / max(r, 0.1), or 1 where the gain says nothing
+  double NoiseEvidence(const std::array<JointModel, 2>& leg) const;  // 1 .. strong_evidence and beyond
 
   MalfunctionDetectorOptions options_;
   std::vector<std::array<JointModel, 2>> agents_;

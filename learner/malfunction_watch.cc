@@ -20,6 +20,7 @@ MalfunctionDetectorOptions DetectorOptionsFromConfig(const config::DetectionConf
   options.strong_evidence = detection.strong_evidence();
   options.strong_episodes = detection.strong_episodes();
   options.identify_within_episodes = detection.identify_within_episodes();
+  options.noise_rise = detection.noise_rise();
   return options;
 }
 

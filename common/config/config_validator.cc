@@ -352,6 +352,7 @@ void CheckDetection(Checker& check, const config::DetectionConfig& detection) {
   }
   check.IntAtLeast("detection.strong_episodes", detection.strong_episodes(), 1);
   check.IntAtLeast("detection.identify_within_episodes", detection.identify_within_episodes(), 1);
+  check.DoubleInRange("detection.noise_rise", detection.noise_rise(), 0, true, kInf, true);
 }
 
 }  // namespace

@@ -156,6 +156,19 @@ TEST(MalfunctionDetectorTest, ALegThatBreaksWithoutTheReturnFallingIsFoundByItsE
   }
 }
 
+TEST(MalfunctionDetectorTest, ALastingMalfunctionIsNamedOnceThoughTheDetectorReArms) {
+  for (Mode mode : {Mode::kZeroAction, Mode::kInverted}) {
+    Stream stream;
+    stream.mode = mode;
+    stream.broken = 3;
+    stream.episodes = 5000;  // the detector re-arms 1,000 episodes after its detection at ~2,000, twice over
+    MalfunctionDetector detector{MalfunctionDetectorOptions{}};
+    Feed(stream, detector);
+    ASSERT_EQ(detector.detections().size(), 1u) << ModeName(mode);
+    EXPECT_EQ(detector.detections()[0].agent, 3) << ModeName(mode);
+  }
+}
+
 TEST(MalfunctionDetectorTest, TheMinimumEvidenceIsRespected) {
   Stream stream;
   stream.mode = Mode::kNoisy;

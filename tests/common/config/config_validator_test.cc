@@ -53,6 +53,7 @@ TEST(ConfigValidatorTest, TheDetectorsOptionsAndItsGraphAreChecked) {
   EXPECT_EQ(OnlyIssue({"detection.strong_evidence=1.5"}),
             "detection.strong_evidence must be >= detection.min_evidence (2.000000), got 1.500000");
   EXPECT_EQ(OnlyIssue({"detection.min_margin=0.5"}), "detection.min_margin must be in [1, inf), got 0.5");
+  EXPECT_EQ(OnlyIssue({"detection.noise_rise=0"}), "detection.noise_rise must be in (0, inf), got 0");
 }
 
 TEST(ConfigValidatorTest, OutOfRangeValueNamesFieldRangeValueAndSource) {
