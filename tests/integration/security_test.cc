@@ -8,7 +8,8 @@
 //   - an actor with a certificate and permissions of another CA (its own, self-made PKI).
 // None may get a sample into the learner (its accepted env steps are exactly the enrolled actors') or
 // read the weights (none joins: each exits non-zero with no "joined" line). Commands (rqf-ctl) go through with
-// the operator's identity only: one sent with an actor's gets no reply and changes nothing.
+// the operator's identity only: one sent with an actor's gets no reply and changes nothing. All of it twice: over
+// UDP (make-pki.sh's default) and over TCP.
 #include <unistd.h>
 
 #include <chrono>
@@ -228,6 +229,14 @@ void SecurityTest::RunEnrolledActorsAndIntruders(const std::vector<std::string>&
 
 TEST_F(SecurityTest, EnrolledActorsTrainAndActorsWithoutCertificateOrPermissionsGetNothingIn) {
   RunEnrolledActorsAndIntruders({}, "secure");
+}
+
+// The same over Fast DDS's TCPv4 transport (make-pki.sh --transport tcp, the profile for a lossy network): the
+// learner listens, the others connect, and the intruders over TCP get nothing either. The port is this test's
+// own, so that another run on the machine does not hold it.
+TEST_F(SecurityTest, OverTcpEnrolledActorsTrainAndActorsWithoutCertificateOrPermissionsGetNothingIn) {
+  const std::string port = std::to_string(20000 + int(getpid() % 20000));
+  RunEnrolledActorsAndIntruders({"--transport", "tcp", "--tcp-port", port}, "secure_tcp");
 }
 
 // An actor whose permissions admit it to no domain is refused its participant by Fast DDS's access control
