@@ -2,8 +2,8 @@
 # Rehearses a multi-host run on one machine: three network namespaces joined by veth pairs to a bridge
 # (L: learner and discovery server at 10.78.0.1; A: train actor 0 and eval actor 0 at 10.78.0.2; B: train
 # actor 1 at 10.78.0.3), every process on UDP only. Prints each process's final JSON line and a summary
-# (env steps, transitions/s, weights latency p50/p99 at the remote train actors), so it doubles as the
-# cross-namespace benchmark. Needs root. The namespaces are deleted on every exit.
+# (env steps, transitions/s over the whole run and steady from the first transitions on, weights latency
+# p50/p99 at the remote train actors), so it doubles as the cross-namespace benchmark. Needs root. The namespaces are deleted on every exit.
 #
 # Usage: deploy/netns-rehearsal.sh --build DIR [--config FILE] [--set PATH=VALUE]... [--secure]
 #                                  [--profile P] [--loss PERCENT] [--timeout S] [--keep DIR]
@@ -150,6 +150,9 @@ env_steps="$(field "$lf" env_steps)"
 seconds="$(awk -v a="$start" -v b="$end" 'BEGIN { printf "%.3f", b - a }')"
 printf 'summary: secure=%d loss=%d%% learner env_steps=%s actors steps_sent=%s rejected_total=%s run %.1f s, %.0f transitions/s;\n' \
   "$secure" "$loss" "$env_steps" "$sent" "$(field "$lf" rejected_total)" "$seconds" "$(awk -v n="$env_steps" -v s="$seconds" 'BEGIN { print n / s }')"
+printf '         from the learner start to the first transitions %s s; steady %.0f transitions/s (env steps over the %s s after them)\n' \
+  "$(field "$lf" first_batch_s)" "$(awk -v n="$env_steps" -v s="$(field "$lf" streaming_s)" 'BEGIN { print (s > 0 ? n / s : 0) }')" \
+  "$(field "$lf" streaming_s)"
 printf '         weights latency p50/p99 ms: train-0 (A) %s / %s, train-1 (B) %s / %s\n' \
   "$(field "$t0" weights_latency_ms_p50)" "$(field "$t0" weights_latency_ms_p99)" \
   "$(field "$t1" weights_latency_ms_p50)" "$(field "$t1" weights_latency_ms_p99)"

@@ -110,7 +110,7 @@ void LearnerProcess::TransitionsLoop() {
     for (const TransitionBatch& batch : batches) {
       // Rejections are counted and logged (throttled) by the engine.
       (void)engine_->Ingest(batch);
-      batches_received_.fetch_add(1);
+      if (batches_received_.fetch_add(1) == 0) first_batch_ = Clock::now();
       // Lockstep: a version after every batch that completes publish_every_updates updates, as the offline
       // replay takes them, so that the versions (and the eval rounds that pin them) depend on the data alone,
       // not on when the main loop gets round to publishing.
@@ -300,6 +300,7 @@ void LearnerProcess::LogProgress(const char* what) {
 
 Status LearnerProcess::Run() {
   const auto start = Clock::now();
+  started_ = start;
   last_heartbeat_ = last_log_ = start;
   const LearnerStats initial = engine_->Stats();
   log_updates_ = initial.updates;
@@ -336,6 +337,7 @@ Status LearnerProcess::Run() {
     if (now - last_log_ >= options_.log_period) LogProgress("progress");
   }
   stopped_by_request_ = !engine_->done();
+  ended_ = Clock::now();
   spdlog::info("learner: {}; stopping", stopped_by_request_ ? "stop requested" : "the run is complete");
 
   // Tell every process to finish, and give the message a bounded time to arrive.
@@ -378,6 +380,10 @@ LearnerProcessSummary LearnerProcess::Summary() const {
   summary.weights_ack_timeouts = weights_ack_timeouts_;
   summary.control_published = control_published_;
   summary.commands_received = commands_received_;
+  if (batches_received_.load() > 0 && ended_ > first_batch_) {
+    summary.first_batch_s = Seconds(first_batch_ - started_);
+    summary.streaming_s = Seconds(ended_ - first_batch_);
+  }
   summary.stopped_by_request = stopped_by_request_;
   return summary;
 }

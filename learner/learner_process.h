@@ -65,6 +65,9 @@ struct LearnerProcessSummary {
   int64_t weights_ack_timeouts = 0;  // Params written before the previous one was acknowledged
   int64_t control_published = 0;
   int64_t commands_received = 0;  // operator commands taken (applied, repeated or rejected)
+  // From the start of Run() to the first transition batch (discovery, authentication, the actors' start), and
+  // from it to the end of training, s; 0 when no batch came. env_steps / streaming_s is the steady rate.
+  double first_batch_s = 0, streaming_s = 0;
   bool stopped_by_request = false;  // a signal, not the end of the run
 };
 
@@ -133,6 +136,8 @@ class LearnerProcess {
   int64_t control_published_ = 0;
   int64_t commands_received_ = 0;
   bool stopped_by_request_ = false;
+  std::chrono::steady_clock::time_point started_{}, ended_{};
+  std::chrono::steady_clock::time_point first_batch_{};  // written once by the transitions thread, read after it has joined
 
   // Main-loop state.
   bool weights_in_flight_ = false;

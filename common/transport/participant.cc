@@ -4,6 +4,9 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <array>
+#include <chrono>
+#include <cstdint>
 #include <cstdlib>
 #include <filesystem>
 #include <mutex>
@@ -51,6 +54,7 @@ class SpdlogConsumer : public dds::LogConsumer {
       spdlog::debug("fastdds [{}] {}", category, entry.message);
       return;
     }
+    if (ThrottleChatty(category, entry.message)) return;
     switch (entry.kind) {
       case dds::Log::Kind::Error:
         spdlog::error("fastdds [{}] {}", category, entry.message);
@@ -63,6 +67,44 @@ class SpdlogConsumer : public dds::LogConsumer {
         break;
     }
   }
+
+ private:
+  // Warnings that come by the thousand for something the reliable streams repair by themselves: the first of
+  // each kind is logged with what it means, the rest counted every 30 s.
+  //   Over TCP the listening side (the learner) also sends to locators of peers that only connect (the
+  //   actors) and that it has no channel to, ~2,000 a second in the netns rehearsal, while every transition
+  //   and the weights still arrive (deploy/netns-rehearsal.sh --secure --secure-transport tcp).
+  //   Under DDS-Security a sample to or from a peer whose keys have not arrived yet is dropped (~500 at each
+  //   start of the secure smoke run).
+  struct Chatty {
+    const char* prefix;
+    const char* meaning;
+    int64_t count = 0;
+    std::chrono::steady_clock::time_point last_report{};
+  };
+  bool ThrottleChatty(const char* category, const std::string& message) {
+    for (Chatty& kind : chatty_) {
+      if (message.rfind(kind.prefix, 0) != 0) continue;
+      const auto now = std::chrono::steady_clock::now();
+      if (++kind.count == 1) {
+        spdlog::warn("fastdds [{}] {} ({}; further ones are counted every 30 s)", category, message, kind.meaning);
+        kind.last_report = now;
+      } else if (now - kind.last_report >= std::chrono::seconds(30)) {
+        spdlog::info("fastdds [{}] {} so far: \"{}\"", category, kind.count, kind.prefix);
+        kind.last_report = now;
+      } else {
+        spdlog::debug("fastdds [{}] {}", category, message);
+      }
+      return true;
+    }
+    return false;
+  }
+  // Fast DDS calls Consume from its one log thread.
+  std::array<Chatty, 2> chatty_ = {
+      Chatty{"SEND [RTPS] Failed: Not connect",
+             "a send to a TCP peer without a channel, dropped; a reliable topic resends it"},
+      Chatty{"No key material yet", "a sample before the peer's keys arrived, dropped; a reliable topic "
+                                    "resends it"}};
 };
 
 // Fast DDS 2.9 delivers between participants of one process by direct calls ("intraprocess

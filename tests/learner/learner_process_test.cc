@@ -48,6 +48,7 @@ namespace rqf {
 namespace {
 
 using json_fields::JsonInt;
+using json_fields::JsonNumber;
 using json_fields::JsonObject;
 using json_fields::JsonString;
 
@@ -427,6 +428,9 @@ TEST_F(LearnerProcessTest, RunsToStopWithActorsAndItsCountersAgreeWithWhatWasSen
   EXPECT_EQ(JsonInt(final_line, "env_steps"), actors.env_steps_sent());
   EXPECT_EQ(JsonInt(final_line, "rejected_total"), 0);
   EXPECT_EQ(JsonInt(final_line, "global_episodes"), actors.train_episodes_sent());
+  // The time to the first batch and the streaming time after it: the steady rate's denominator.
+  EXPECT_GT(JsonNumber(final_line, "first_batch_s").value_or(0), 0);
+  EXPECT_GT(JsonNumber(final_line, "streaming_s").value_or(0), 0);
   EXPECT_GE(actors.train_episodes_sent(), kTotalEpisodes);
   EXPECT_EQ(JsonInt(final_line, "episodes_received"),
             actors.train_episodes_sent() + actors.eval_episodes_sent());
@@ -540,6 +544,9 @@ TEST_F(LearnerProcessTest, RejectsAndCountsForeignGarbageWhileTheRunCompletes) {
   EXPECT_EQ(JsonInt(final_line, "episodes_received"),
             actors.train_episodes_sent() + actors.eval_episodes_sent() + 2 * kEach);
   EXPECT_EQ(JsonInt(final_line, "global_episodes"), actors.train_episodes_sent());
+  // The time to the first batch and the streaming time after it: the steady rate's denominator.
+  EXPECT_GT(JsonNumber(final_line, "first_batch_s").value_or(0), 0);
+  EXPECT_GT(JsonNumber(final_line, "streaming_s").value_or(0), 0);
   EXPECT_NE(final_line.find("\"done\":true"), std::string::npos);
 
   // learner.csv's cumulative rejection columns end at the same counts.
