@@ -5,16 +5,18 @@
 # (env steps, transitions/s over the whole run and steady from the first transitions on, weights latency
 # p50/p99 at the remote train actors), so it doubles as the cross-namespace benchmark. Needs root. The namespaces are deleted on every exit.
 #
-# Usage: deploy/netns-rehearsal.sh --build DIR [--config FILE] [--set PATH=VALUE]... [--secure]
+# Usage: deploy/netns-rehearsal.sh --build DIR [--config FILE] [--set PATH=VALUE]... [--secure | --plain-tcp]
 #                                  [--profile P] [--loss PERCENT] [--timeout S] [--keep DIR]
 #   --build DIR    the build directory holding learner/rqf-learner and actor/rqf-actor
 #   --config FILE  the run config (default configs/smoke.textproto)
 #   --set P=V      a config override, given to the learner and every actor alike
 #   --secure       DDS-Security: deploy/security/make-pki.sh makes the PKI and every process uses its
 #                  role's profile (simple discovery with the learner as initial peer, no discovery server)
-#   --secure-transport T  udp or tcp: the secure profiles' transport (make-pki.sh --transport)
+#   --secure-transport T  tcp (make-pki.sh's default) or udp: the secure profiles' transport
 #   --secure-max-message-size B  the secure profiles' UDP maxMessageSize (make-pki.sh --max-message-size)
-#   --profile P    the DDS profile of the non-secure run (default multihost; a name or an XML path)
+#   --plain-tcp    TCP without security: the profiles make-pki.sh --transport tcp writes, with their security
+#                  properties taken out (the learner listens, the actors connect; no discovery server)
+#   --profile P    the DDS profile of the non-secure UDP run (default multihost; a name or an XML path)
 #   --loss N       N % random loss each way on the actor links (tc netem, else nftables)
 #   --timeout S    give up after S seconds (default 600)
 #   --keep DIR     write the run directory, logs and PKI under DIR (default: a temporary folder, removed)
@@ -26,6 +28,7 @@ build=""
 config="$src/configs/smoke.textproto"
 sets=()
 secure=0
+plain_tcp=0
 secure_mms=()
 profile=multihost
 loss=0
@@ -37,6 +40,7 @@ while [ $# -gt 0 ]; do
     --config) config="${2:?}"; shift 2 ;;
     --set) sets+=(--set "${2:?}"); shift 2 ;;
     --secure) secure=1; shift ;;
+    --plain-tcp) plain_tcp=1; shift ;;
     --secure-max-message-size) secure_mms+=(--max-message-size "${2:?}"); shift 2 ;;
     --secure-transport) secure_mms+=(--transport "${2:?}"); shift 2 ;;
     --profile) profile="${2:?}"; shift 2 ;;
@@ -99,10 +103,21 @@ EOF
 fi
 
 common=(--config "$config" "${sets[@]}" --dds-prefix rqf_rehearsal/)
+if [ "$secure" -eq 1 ] && [ "$plain_tcp" -eq 1 ]; then
+  echo "netns-rehearsal: --secure and --plain-tcp exclude each other" >&2; exit 2
+fi
 if [ "$secure" -eq 1 ]; then
   "$here/security/make-pki.sh" "$work/pki" --learner-host 10.78.0.1 "${secure_mms[@]}" >/dev/null
   learner_dds=(--dds-profile "$work/pki/learner.xml")
   actor_dds=(--dds-profile "$work/pki/actor.xml")
+elif [ "$plain_tcp" -eq 1 ]; then
+  "$here/security/make-pki.sh" "$work/pki" --learner-host 10.78.0.1 --transport tcp >/dev/null
+  mkdir -p "$work/tcp"
+  for role in learner actor; do  # the same transport, peers and QoS; no <propertiesPolicy> (no security plugins)
+    sed '/<propertiesPolicy>/,/<\/propertiesPolicy>/d' "$work/pki/$role.xml" > "$work/tcp/$role.xml"
+  done
+  learner_dds=(--dds-profile "$work/tcp/learner.xml")
+  actor_dds=(--dds-profile "$work/tcp/actor.xml")
 else
   ip netns exec "$L" "$here/run-discovery-server.sh" --listen 10.78.0.1 --port 11811 >"$work/discovery.out" 2>&1 &
   pids+=($!)
@@ -121,7 +136,9 @@ run_actor() {  # namespace role index
   ip netns exec "$1" "$actor_bin" "${common[@]}" "${actor_dds[@]}" --role "$2" --index "$3" --wait-for-learner-s 60 \
     >"$work/actor-$2-$3.out" 2>"$work/actor-$2-$3.err" &
   pids+=($!)
+  actor_pids+=($!)
 }
+actor_pids=()
 run_actor "$A" eval 0
 run_actor "$A" train 0
 run_actor "$B" train 1
@@ -133,7 +150,17 @@ while kill -0 "$learner_pid" 2>/dev/null; do
 done
 wait "$learner_pid" || { echo "netns-rehearsal: the learner failed (see $work/learner.err)" >&2; exit 1; }
 end=$(date +%s.%N)
-sleep 3  # the actors see the learner's stop and print their final lines
+# The actors see the learner's stop, print their final lines and exit: wait for them, bounded.
+actors_deadline=$(( $(date +%s) + 60 ))
+for p in "${actor_pids[@]}"; do
+  while kill -0 "$p" 2>/dev/null && [ "$(date +%s)" -lt "$actors_deadline" ]; do sleep 0.2; done
+done
+for a in train-0 train-1 eval-0; do
+  grep -q '^{"event":"final"' "$work/actor-$a.out" || {
+    echo "netns-rehearsal: actor $a printed no final line within 60 s of the learner's end (see $work/actor-$a.err)" >&2
+    exit 1
+  }
+done
 
 final() { grep -h '^{"event":"final"' "$1" | tail -1; }
 field() { sed -n "s/.*\"$2\":\([-0-9.e]*\).*/\1/p" <<<"$1"; }
@@ -148,8 +175,8 @@ done
 t0="$(final "$work/actor-train-0.out")" t1="$(final "$work/actor-train-1.out")"
 env_steps="$(field "$lf" env_steps)"
 seconds="$(awk -v a="$start" -v b="$end" 'BEGIN { printf "%.3f", b - a }')"
-printf 'summary: secure=%d loss=%d%% learner env_steps=%s actors steps_sent=%s rejected_total=%s run %.1f s, %.0f transitions/s;\n' \
-  "$secure" "$loss" "$env_steps" "$sent" "$(field "$lf" rejected_total)" "$seconds" "$(awk -v n="$env_steps" -v s="$seconds" 'BEGIN { print n / s }')"
+printf 'summary: secure=%d plain_tcp=%d loss=%d%% learner env_steps=%s actors steps_sent=%s rejected_total=%s run %.1f s, %.0f transitions/s;\n' \
+  "$secure" "$plain_tcp" "$loss" "$env_steps" "$sent" "$(field "$lf" rejected_total)" "$seconds" "$(awk -v n="$env_steps" -v s="$seconds" 'BEGIN { print n / s }')"
 printf '         from the learner start to the first transitions %s s; steady %.0f transitions/s (env steps over the %s s after them)\n' \
   "$(field "$lf" first_batch_s)" "$(awk -v n="$env_steps" -v s="$(field "$lf" streaming_s)" 'BEGIN { print (s > 0 ? n / s : 0) }')" \
   "$(field "$lf" streaming_s)"

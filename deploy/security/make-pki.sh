@@ -7,8 +7,9 @@
 #                                          unauthenticated participant, join access control on
 #   OUTDIR/permissions-<role>.xml / .p7s   what each role may publish and subscribe, S/MIME-signed
 #   OUTDIR/<role>.xml                      a Fast DDS profile (participant "rqf.<role>") for
-#                                          --dds-profile OUTDIR/<role>.xml: UDP only, the learner's host
-#                                          as initial peer, the dds.sec.* properties with file:/// URIs
+#                                          --dds-profile OUTDIR/<role>.xml: TCP (the learner listens, the
+#                                          others connect) or UDP only, the learner's host as initial peer,
+#                                          the dds.sec.* properties with file:/// URIs
 #
 # Discovery: a secure run does not use the discovery server. Fast DDS 2.9 cannot run one with security
 # (secure discovery servers came in later releases): with whole-message protection the server aborts
@@ -32,9 +33,11 @@
 #                       host before deciding its role)
 #   --days N            validity of the certificates and permissions (default 365)
 #   --org NAME          the O= of every subject (default rqf)
-#   --transport T       udp (default) or tcp: the profiles' transport. tcp: the learner listens on
+#   --transport T       tcp (default) or udp: the profiles' transport. tcp: the learner listens on
 #                       --tcp-port (default 5100) and every other role connects to it; TCP repairs a lost frame
 #                       by retransmitting that segment, where UDP loses the whole datagram it belonged to
+#                       (measured: docs/BENCHMARKS.md, "The secure transport under loss"; tcp was as fast or
+#                       faster on a clean link too). udp keeps whole-message protection (see governance)
 #   --max-message-size B  the UDP transport's maxMessageSize in the profiles (default 16384; the handshake
 #                       needs one message of ~4 KB, see transport_xml below)
 # The private keys are written mode 0600. Rerunning on the same OUTDIR replaces everything (a new CA).
@@ -47,7 +50,7 @@ learner_host="127.0.0.1"
 days=365
 org="rqf"
 max_message_size=16384
-transport=udp
+transport=tcp
 tcp_port=5100
 deny_roles=()
 while [ $# -gt 0 ]; do
@@ -228,14 +231,14 @@ security_properties() {  # role
   done
 }
 
-# UDP (the default): as deploy/profiles/multihost.xml, but with larger messages than 1472 bytes: the
+# UDP (--transport udp): as deploy/profiles/multihost.xml, but with larger messages than 1472 bytes: the
 # authentication handshake carries the identity certificate and the signed permissions (~4 KB) in one
 # message that the builtin stateless writer cannot fragment, and with 1472 bytes Fast DDS fails it
 # ("Cannot serialize ParticipantGenericMessage") and no participant ever authenticates. Measured in network
 # namespaces: 4,432 bytes (3 IP fragments on a 1500-byte MTU link) never authenticates, 5,912 (4 fragments)
 # does. Every datagram of that size is that many IP fragments, and one lost frame loses the datagram: a
 # lossy link costs more repairs than without security (16 KiB, the default: 12 fragments).
-# TCP (--transport tcp): see below.
+# TCP (the default): see below.
 transport_xml() {  # role
   if [ "$transport" = tcp ]; then
     # TCP: the learner is the TCP server, every other participant a client of it. A message goes as one

@@ -29,7 +29,8 @@ else()
 endif()
 
 # The smoke run across network namespaces joined by veth pairs (learner + discovery server in one, actors
-# in two others), UDP only, also with 10 % packet loss on the actor links. Needs root; skips without it.
+# in two others), UDP only, also with 10 % packet loss on the actor links, and under DDS-Security over TCP with
+# the same loss. Needs root; skips without it.
 rqf_add_test(NAME multihost_test SOURCES multihost_test.cc child_process.cc LABELS integration TIMEOUT 900)
 target_compile_definitions(multihost_test PRIVATE RQF_LEARNER_BINARY="$<TARGET_FILE:rqf-learner>"
                            RQF_ACTOR_BINARY="$<TARGET_FILE:rqf-actor>" RQF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

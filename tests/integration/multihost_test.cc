@@ -9,7 +9,8 @@
 //         `-- veth pb ---- eth0  B: 10.77.0.3  (train actor 1)
 //
 // A second test adds 10 % packet loss on both directions of both actor links (tc netem, or nftables
-// random drops where the kernel has no netem).
+// random drops where the kernel has no netem); a third runs the same lossy links under DDS-Security over TCP
+// (deploy/security/make-pki.sh --transport tcp: the learner listens, the actors connect, no discovery server).
 //
 // Needs root (network namespaces); skips otherwise. The namespaces are named after this process's id and
 // deleted on every exit path of a test (and, if a killed earlier run left some, at the next start).
@@ -231,33 +232,53 @@ class MultiHostTest : public ::testing::Test {
     if (!HasFailure() && !run_dir_.empty()) std::filesystem::remove_all(run_dir_);
   }
 
-  std::vector<std::string> DdsFlags() const {
-    return {"--config",           std::string(RQF_SOURCE_DIR) + "/configs/smoke.textproto",
-            "--dds-profile",      "multihost",
-            "--dds-profiles-dir", std::string(RQF_SOURCE_DIR) + "/deploy/profiles",
-            "--discovery-server", std::string(kLearnerIp) + ":" + std::to_string(kDiscoveryPort),
-            "--dds-prefix",       "rqf_multihost/"};
+  // The flags of `role` ("learner" or "actor"): the multihost profile with the discovery server, or with
+  // UseSecureTcp() that role's profile of make-pki.sh --transport tcp.
+  std::vector<std::string> DdsFlags(const std::string& role) const {
+    std::vector<std::string> flags = {"--config", std::string(RQF_SOURCE_DIR) + "/configs/smoke.textproto",
+                                      "--dds-prefix", "rqf_multihost/"};
+    if (secure_pki_.empty()) {
+      flags.insert(flags.end(), {"--dds-profile", "multihost", "--dds-profiles-dir",
+                                 std::string(RQF_SOURCE_DIR) + "/deploy/profiles", "--discovery-server",
+                                 std::string(kLearnerIp) + ":" + std::to_string(kDiscoveryPort)});
+    } else {
+      flags.insert(flags.end(), {"--dds-profile", (secure_pki_ / (role + ".xml")).string()});
+    }
+    return flags;
+  }
+  // DDS-Security over TCP: make-pki.sh's CA, identities and profiles with the learner's address of namespace L
+  // (the learner listens there, the actors connect; no discovery server). False with the script's output.
+  bool UseSecureTcp(std::string* log) {
+    const std::filesystem::path pki = run_dir_ / "pki";
+    const std::string command = std::string(RQF_SOURCE_DIR) + "/deploy/security/make-pki.sh " + pki.string() +
+                                " --learner-host " + kLearnerIp + " --transport tcp";
+    if (!Shell(command, log)) return false;
+    secure_pki_ = pki;
+    return true;
   }
   std::vector<std::string> ActorArgs(const std::string& role, int index) const {
     std::vector<std::string> args = {RQF_ACTOR_BINARY,       "--role", role, "--index", std::to_string(index),
                                      "--wait-for-learner-s", "60"};
-    for (const std::string& flag : DdsFlags()) args.push_back(flag);
+    for (const std::string& flag : DdsFlags("actor")) args.push_back(flag);
     return args;
   }
 
   // Runs the smoke config across the namespaces and checks it completes with every transition that an
   // actor counts as sent inserted by the learner, none rejected. `timeout` bounds the whole run.
   void RunSmokeAcrossNamespaces(seconds timeout, const std::string& label) {
-    ChildProcess discovery(topology_.In(
-        topology_.learner(), {std::string(RQF_SOURCE_DIR) + "/deploy/run-discovery-server.sh", "--listen",
-                              kLearnerIp, "--port", std::to_string(kDiscoveryPort)}));
-    ASSERT_TRUE(discovery.running());
-    ASSERT_NE(discovery.WaitForLine("### Server is running ###", seconds(20)), "")
-        << "the discovery server did not start:\n"
-        << discovery.output();
+    std::optional<ChildProcess> discovery;  // the secure profiles find the learner by unicast instead
+    if (secure_pki_.empty()) {
+      discovery.emplace(topology_.In(
+          topology_.learner(), {std::string(RQF_SOURCE_DIR) + "/deploy/run-discovery-server.sh", "--listen",
+                                kLearnerIp, "--port", std::to_string(kDiscoveryPort)}));
+      ASSERT_TRUE(discovery->running());
+      ASSERT_NE(discovery->WaitForLine("### Server is running ###", seconds(20)), "")
+          << "the discovery server did not start:\n"
+          << discovery->output();
+    }
 
     std::vector<std::string> learner_args = {RQF_LEARNER_BINARY, "--run-dir", (run_dir_ / "run").string()};
-    for (const std::string& flag : DdsFlags()) learner_args.push_back(flag);
+    for (const std::string& flag : DdsFlags("learner")) learner_args.push_back(flag);
     ChildProcess learner(topology_.In(topology_.learner(), learner_args));
     ASSERT_TRUE(learner.running());
     const Clock::time_point start = Clock::now();
@@ -341,6 +362,7 @@ class MultiHostTest : public ::testing::Test {
 
   Topology topology_;
   std::filesystem::path run_dir_;
+  std::filesystem::path secure_pki_;  // set by UseSecureTcp()
 };
 
 TEST_F(MultiHostTest, SmokeRunCompletesAcrossNamespacesOverUdpWithCountersThatAgree) {
@@ -371,6 +393,21 @@ TEST_F(MultiHostTest, SmokeRunCompletesWithTenPercentLossOnTheActorLinksAndLoses
     }
     EXPECT_GT(dropped, 100) << "the drop rules dropped almost nothing:\n" << counters;
   }
+}
+
+// The profile for a lossy network between hosts: DDS-Security over TCP, 10 % loss each way on the actor links.
+// TCP resends a lost segment where UDP loses a whole 16 KiB secure datagram; the run completes with every
+// transition an actor sent inserted (docs/BENCHMARKS.md, "The secure transport under loss").
+TEST_F(MultiHostTest, SecureSmokeRunOverTcpCompletesWithTenPercentLossAndLosesNoTransition) {
+  std::string log, how;
+  ASSERT_TRUE(UseSecureTcp(&log)) << log;
+  if (!topology_.AddLoss(10, &log, &how)) {
+    GTEST_SKIP() << "neither tc netem nor nftables could add packet loss (deploy/setup.sh installs nftables; "
+                    "the kernel needs sch_netem or nf_tables):\n"
+                 << log;
+  }
+  std::printf("[ INFO     ] DDS-Security over TCP, 10 %% loss on the actor links with %s\n", how.c_str());
+  RunSmokeAcrossNamespaces(seconds(400), "multihost_secure_tcp_loss10");
 }
 
 }  // namespace

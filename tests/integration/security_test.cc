@@ -1,6 +1,6 @@
 // The smoke run under DDS-Security, on loopback: deploy/security/make-pki.sh makes a CA, identities,
-// signed governance and permissions and the per-role profiles; the learner and the actors use them (UDP
-// only, simple discovery with the learner's host as initial peer, PKI-DH authentication, access control,
+// signed governance and permissions and the per-role profiles; the learner and the actors use them (UDP or
+// TCP only, simple discovery with the learner's host as initial peer, PKI-DH authentication, access control,
 // AES-GCM encryption). Alongside the enrolled processes three intruders try to join the same domain and
 // topics:
 //   - an actor with no certificate at all (the actor's profile without its security properties);
@@ -9,7 +9,7 @@
 // None may get a sample into the learner (its accepted env steps are exactly the enrolled actors') or
 // read the weights (none joins: each exits non-zero with no "joined" line). Commands (rqf-ctl) go through with
 // the operator's identity only: one sent with an actor's gets no reply and changes nothing. All of it twice: over
-// UDP (make-pki.sh's default) and over TCP.
+// UDP and over TCP (make-pki.sh's default).
 #include <unistd.h>
 
 #include <chrono>
@@ -228,10 +228,10 @@ void SecurityTest::RunEnrolledActorsAndIntruders(const std::vector<std::string>&
 }
 
 TEST_F(SecurityTest, EnrolledActorsTrainAndActorsWithoutCertificateOrPermissionsGetNothingIn) {
-  RunEnrolledActorsAndIntruders({}, "secure");
+  RunEnrolledActorsAndIntruders({"--transport", "udp"}, "secure_udp");
 }
 
-// The same over Fast DDS's TCPv4 transport (make-pki.sh --transport tcp, the profile for a lossy network): the
+// The same over Fast DDS's TCPv4 transport (make-pki.sh's default, the profile for a lossy network): the
 // learner listens, the others connect, and the intruders over TCP get nothing either. The port is this test's
 // own, so that another run on the machine does not hold it.
 TEST_F(SecurityTest, OverTcpEnrolledActorsTrainAndActorsWithoutCertificateOrPermissionsGetNothingIn) {
@@ -269,9 +269,9 @@ std::string EditedProfile(const std::filesystem::path& dir, const std::string& f
 
 TEST_F(SecurityTest, ProfilesOfMakePkiAndThePlainProfilesPassThePreflightCheck) {
   std::string log;
-  ASSERT_TRUE(MakePki("pki", {}, &log)) << log;
-  ASSERT_TRUE(MakePki("pki-tcp", {"--transport", "tcp"}, &log)) << log;
-  for (const char* pki : {"pki", "pki-tcp"}) {
+  ASSERT_TRUE(MakePki("pki-udp", {"--transport", "udp"}, &log)) << log;
+  ASSERT_TRUE(MakePki("pki-tcp", {}, &log)) << log;
+  for (const char* pki : {"pki-udp", "pki-tcp"}) {
     for (const char* role : {"learner", "actor", "recorder"}) {
       const transport::TransportStatus status =
           transport::CheckSecurityProfile((dir_ / pki / (std::string(role) + ".xml")).string());
