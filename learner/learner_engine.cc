@@ -411,6 +411,8 @@ std::string LearnerEngine::ApplyRequestLocked(const OperatorRequest& request) {
     case OperatorRequest::Kind::kMalfunction:
     case OperatorRequest::Kind::kRepair:
       schedule_.ChangeMalfunction(request.malfunction);
+      // A repaired leg may break again, and the detector may name it again.
+      if (request.kind == OperatorRequest::Kind::kRepair && watch_) watch_->Readmit(request.malfunction.agent());
       eval_.Activate(published_version_, schedule_.phase());
       return request.Describe() + fmt::format(" (phase {} begins; actors apply it from their next episode)",
                                               schedule_.phase());

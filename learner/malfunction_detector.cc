@@ -16,7 +16,13 @@ MalfunctionDetector::JointModel::JointModel() {
 }
 
 MalfunctionDetector::MalfunctionDetector(MalfunctionDetectorOptions options)
-    : options_(options), agents_(std::max(0, options.num_agents)) {}
+    : options_(options), agents_(std::max(0, options.num_agents)), named_(agents_.size(), false) {}
+
+void MalfunctionDetector::Readmit(int agent) {
+  if (agent < 0 || agent >= int(agents_.size())) return;
+  named_[size_t(agent)] = false;
+  agents_[size_t(agent)] = {JointModel(), JointModel()};
+}
 
 void MalfunctionDetector::OnTransition(const std::vector<JointTransition>& joints) {
   const int n = std::min<int>(int(joints.size()), int(agents_.size()));
@@ -115,11 +121,12 @@ std::optional<Detection> MalfunctionDetector::OnEpisode(int64_t episode, double 
   return_mean_.Add(team_return, options_.baseline_episodes);
   return_square_.Add(team_return * team_return, options_.baseline_episodes);
 
-  // The agents' evidence now: the largest, whose it is, and the runner-up.
+  // The agents' evidence now: the largest, whose it is, and the runner-up (among the legs not named yet).
   const std::vector<double> values = evidence();
   int best = -1;
   double best_value = 0, second = 0;
   for (int j = 0; j < int(values.size()); ++j) {
+    if (named_[size_t(j)]) continue;
     if (values[j] > best_value) {
       second = best_value;
       best_value = values[j];
@@ -154,10 +161,10 @@ std::optional<Detection> MalfunctionDetector::OnEpisode(int64_t episode, double 
   if (stands_out && best_value >= options_.min_evidence) {
     Detection detection{episode, *alarm_episode_, best, alarm_statistic_, best_value, second, alarm_by_evidence_};
     detections_.push_back(detection);
-    // The named leg's broken response becomes its new normal: its models and averages start again, so the same
-    // malfunction is not named a second time when the detector re-arms, while a further change (another mode,
-    // a repair) still can be.
+    // The named leg's broken response becomes its new normal: its models and averages start again, and it is
+    // not named again until it is readmitted (repaired).
     agents_[best] = {JointModel(), JointModel()};
+    named_[size_t(best)] = true;
     alarm_episode_.reset();
     cusum_ = 0;
     strong_streak_ = 0;

@@ -66,8 +66,9 @@ struct MalfunctionDetectorOptions {
   double strong_evidence = 4.0;     // evidence that raises the alarm without the return ...
   int64_t strong_episodes = 5;      // ... when it lasts this many episodes in a row
   double noise_rise = 0.2;          // the leg's error-variance rise that is strong evidence of added noise
-  // After a detection the detector re-arms (a second malfunction is a second detection) after this many episodes;
-  // the named leg's response is learnt anew from the detection on, so its lasting malfunction is not named again.
+  // After a detection the detector re-arms (a malfunction of another leg is a second detection) after this many
+  // episodes. A named leg is not named again until Readmit(): its response is learnt anew from the detection on,
+  // and while its team learns to walk without it (the leg dragged along differently) its evidence is not asked.
   int64_t rearm_episodes = 1000;
 };
 
@@ -104,6 +105,10 @@ class MalfunctionDetector {
   std::vector<double> evidence() const;                      // per agent, now
   bool alarmed() const { return alarm_episode_.has_value(); }  // an alarm waits for an agent
   const std::vector<Detection>& detections() const { return detections_; }
+  // Whether `agent` has been named (and not readmitted since).
+  bool named(int agent) const { return named_[size_t(agent)]; }
+  // The leg was repaired (an operator's repair): it may be named again, from a response model learnt anew.
+  void Readmit(int agent);
   // Alarms after which no agent stood out within identify_within_episodes.
   int64_t alarms_given_up() const { return alarms_given_up_; }
 
@@ -131,6 +136,7 @@ class MalfunctionDetector {
 
   MalfunctionDetectorOptions options_;
   std::vector<std::array<JointModel, 2>> agents_;
+  std::vector<bool> named_;  // per agent: named by a detection, not readmitted since
   Average return_mean_, return_square_;
   int64_t episodes_ = 0;
   double cusum_ = 0;

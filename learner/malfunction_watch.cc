@@ -69,6 +69,11 @@ void MalfunctionWatch::Observe(const TransitionBatch& batch) {
   }
 }
 
+void MalfunctionWatch::Readmit(int agent) {
+  std::lock_guard lock(mu_);
+  detector_.Readmit(agent);
+}
+
 std::optional<MalfunctionWatch::GraphSwitch> MalfunctionWatch::OnEpisode(int64_t global_episode,
                                                                           double team_return) {
   std::optional<Detection> detection;

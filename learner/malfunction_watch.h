@@ -48,6 +48,8 @@ class MalfunctionWatch {
   };
   // One finished training episode; the switch when the detector names an agent at it.
   std::optional<GraphSwitch> OnEpisode(int64_t global_episode, double team_return);
+  // An operator repaired `agent`: the detector may name it again (MalfunctionDetector::Readmit).
+  void Readmit(int agent);
 
  private:
   MalfunctionWatch(const config::DetectionConfig& detection, const ReplayShape& shape)

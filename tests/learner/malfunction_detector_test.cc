@@ -169,6 +169,29 @@ TEST(MalfunctionDetectorTest, ALastingMalfunctionIsNamedOnceThoughTheDetectorReA
   }
 }
 
+TEST(MalfunctionDetectorTest, ARepairedLegMayBeNamedAgain) {
+  Stream first;
+  first.mode = Mode::kZeroAction;
+  first.broken = 3;
+  first.episodes = 3000;
+  MalfunctionDetector detector{MalfunctionDetectorOptions{}};
+  Feed(first, detector);
+  ASSERT_EQ(detector.detections().size(), 1u);
+  EXPECT_TRUE(detector.named(3));
+
+  detector.Readmit(3);  // repaired: the same leg breaks again later (episodes counted on from 0 again)
+  EXPECT_FALSE(detector.named(3));
+  Stream second = first;
+  second.malfunction_episode = 3500;  // the detector re-armed at ~3,000
+  second.episodes = 4000;
+  second.mode = Mode::kInverted;
+  second.seed = 7;
+  Feed(second, detector);
+  ASSERT_EQ(detector.detections().size(), 2u);
+  EXPECT_EQ(detector.detections()[1].agent, 3);
+  EXPECT_GE(detector.detections()[1].episode, 3500);
+}
+
 TEST(MalfunctionDetectorTest, TheMinimumEvidenceIsRespected) {
   Stream stream;
   stream.mode = Mode::kNoisy;

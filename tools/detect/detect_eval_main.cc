@@ -5,11 +5,13 @@
 // team returns go to a fresh detector. Per malfunction mode (zero_action, locked_joint, inverted, noisy:0.3) and
 // per leg: --before healthy episodes, then the leg breaks and --after more; the detector's first detection gives
 // the delay in episodes and whether it named the right leg. Then --healthy episodes with no malfunction count the
-// false alarms. Prints a table and one JSON line.
+// false alarms. Prints a table and one JSON line. --transitions FILE.csv also writes every transition the
+// detector was fed (every case to its end), for offline work on the detector's statistics
+// (tools/detect/response_error.py).
 //
 //   rqf-detect-eval --checkpoint runs/X/checkpoints/ckpt-00010000.pb [--before 400] [--after 100]
 //                   [--healthy 10000] [--epsilon 0.05] [--seed 1]
-//   rqf-detect-eval --run-dir runs/X   (its newest checkpoint) [--modes noisy:0.3 ...]
+//   rqf-detect-eval --run-dir runs/X   (its newest checkpoint) [--modes noisy:0.3 ...] [--transitions FILE.csv]
 //
 // Exit codes: 0 measured (whatever the numbers); 2 usage or an unreadable checkpoint; 1 a runtime failure.
 #include <CLI/CLI.hpp>
@@ -24,6 +26,7 @@
 #include <vector>
 
 #include "actor/acting_policy.h"
+#include "common/atomic_file.h"
 #include "actor/actor_worker.h"
 #include "actor/ant_env.h"
 #include "actor/ant_model.h"
@@ -46,6 +49,53 @@ struct Options {
   double epsilon = 0.05;
   uint64_t seed = 1;
   std::vector<std::string> modes = {"zero_action", "locked_joint", "inverted", "noisy:0.3"};
+  std::string transitions;  // CSV of every transition fed to the detectors; empty: none
+};
+
+// The transitions CSV: one row per agent and env step. Columns: case (mode/leg, or "healthy"), mode, broken
+// agent (-1: none), episode, step, agent, broken (1 from the malfunction on, for the broken agent), the recorded
+// actions (hip, ankle), the joints' velocities after the step (rad/s), then the agent's observation before it
+// (obs_index in actor/ant_env.h: obs_0, obs_1 the joint angles, obs_2, obs_3 their velocities, ...).
+class TransitionCsv {
+ public:
+  static StatusOr<TransitionCsv> Open(const std::filesystem::path& path) {
+    RQF_ASSIGN_OR_RETURN(AtomicFileWriter writer, AtomicFileWriter::Open(path));
+    std::string header = "case,mode,broken_agent,episode,step,agent,broken,action_hip,action_ankle,"
+                         "next_hip_velocity,next_ankle_velocity";
+    for (int i = 0; i < kObsDim; ++i) header += fmt::format(",obs_{}", i);
+    RQF_RETURN_IF_ERROR(writer.Append(header + "\n"));
+    return TransitionCsv(std::move(writer));
+  }
+  // The case the next rows belong to.
+  void StartCase(std::string name, std::string mode, int broken_agent) {
+    case_ = std::move(name);
+    mode_ = std::move(mode);
+    broken_agent_ = broken_agent;
+  }
+  void Row(int64_t episode, int step, int agent, bool broken, const std::array<float, 2>& action,
+           const std::array<double, 2>& next_velocity, const Matrix<float>& observations) {
+    buffer_ += fmt::format("{},{},{},{},{},{},{},{},{},{},{}", case_, mode_, broken_agent_, episode, step, agent,
+                           broken ? 1 : 0, action[0], action[1], next_velocity[0], next_velocity[1]);
+    for (int i = 0; i < kObsDim; ++i) buffer_ += fmt::format(",{}", observations(i, agent));
+    buffer_ += '\n';
+  }
+  // Appends the buffered rows; the first error is kept for Commit.
+  void Flush() {
+    if (status_.ok()) status_ = writer_.Append(buffer_);
+    buffer_.clear();
+  }
+  Status Commit() {
+    Flush();
+    RQF_RETURN_IF_ERROR(status_);
+    return writer_.Commit();
+  }
+
+ private:
+  explicit TransitionCsv(AtomicFileWriter writer) : writer_(std::move(writer)) {}
+  AtomicFileWriter writer_;
+  std::string buffer_, case_, mode_;
+  int broken_agent_ = -1;
+  Status status_;
 };
 
 // The acting side of one evaluation: the checkpoint's policy in the run's environment.
@@ -69,6 +119,9 @@ class Episodes {
   void set_epsilon(double epsilon) { exploration_.epsilon = epsilon; }
   void Break(int agent, const MalfunctionSpec& spec) { env_.SetMalfunction(agent, spec); }
   void Repair() { env_.ClearMalfunctions(); }
+  // Every transition of the following episodes also goes to `csv`; `broken` is the agent broken from now on.
+  void Log(TransitionCsv* csv) { csv_ = csv; }
+  void set_broken(int agent) { broken_ = agent; }
 
   // One episode into `detector` (every transition, then the team return).
   std::optional<Detection> Run(int64_t episode, MalfunctionDetector& detector) {
@@ -76,7 +129,7 @@ class Episodes {
     Matrix<float> observations(kObsDim, kNumAgents), actions;
     std::vector<JointTransition> joints(kNumAgents);
     double team_return = 0;
-    while (!env_.episode_over()) {
+    for (int t = 0; !env_.episode_over(); ++t) {
       const JointObservation& before = env_.observations();
       for (int j = 0; j < kNumAgents; ++j) {
         for (int i = 0; i < kObsDim; ++i) observations(i, j) = before[j][i];
@@ -95,7 +148,13 @@ class Episodes {
         joints[j].action = {step.recorded_action[j][0], step.recorded_action[j][1]};
       }
       detector.OnTransition(joints);
+      if (csv_ != nullptr) {
+        for (int j = 0; j < kNumAgents; ++j) {
+          csv_->Row(episode, t, j, j == broken_, step.recorded_action[j], joints[j].next_velocity, observations);
+        }
+      }
     }
+    if (csv_ != nullptr) csv_->Flush();
     return detector.OnEpisode(episode, team_return);
   }
 
@@ -105,6 +164,8 @@ class Episodes {
   ActingPolicy policy_;
   ExplorationOptions exploration_;
   Rng rng_;
+  TransitionCsv* csv_ = nullptr;
+  int broken_ = -1;
 };
 
 struct Case {
@@ -137,17 +198,33 @@ Status Main(const Options& o) {
              o.epsilon, o.before, o.after, o.healthy);
 
   const std::vector<std::string> modes = o.modes;
+  std::optional<TransitionCsv> csv;
+  if (!o.transitions.empty()) {
+    RQF_ASSIGN_OR_RETURN(csv, TransitionCsv::Open(o.transitions));
+  }
+  TransitionCsv* log = csv ? &*csv : nullptr;
   std::vector<Case> cases;
   uint64_t case_seed = o.seed * 1000;
   for (const std::string& mode : modes) {
     for (int agent = 0; agent < kNumAgents; ++agent) {
       Episodes episodes(ckpt, model, ++case_seed);
       episodes.set_epsilon(o.epsilon);
+      if (log != nullptr) {
+        log->StartCase(fmt::format("{}/{}", mode, agent), mode, agent);
+        episodes.Log(log);
+      }
       MalfunctionDetector detector{MalfunctionDetectorOptions{}};
-      Case c{mode, agent};
-      for (int64_t e = 0; e < o.before + o.after && !c.delay && !c.early; ++e) {
-        if (e == o.before) episodes.Break(agent, MalfunctionSpec::Parse(mode));
-        if (auto d = episodes.Run(e, detector)) {
+      Case c;
+      c.mode = mode;
+      c.agent = agent;
+      // A case ends at its first detection; with --transitions it runs to its end, so that every case's file
+      // holds the whole --after episodes (the first detection still decides the case).
+      for (int64_t e = 0; e < o.before + o.after && (log != nullptr || (!c.delay && !c.early)); ++e) {
+        if (e == o.before) {
+          episodes.Break(agent, MalfunctionSpec::Parse(mode));
+          episodes.set_broken(agent);
+        }
+        if (auto d = episodes.Run(e, detector); d && !c.delay && !c.early) {
           if (e < o.before) {
             c.early = true;
           } else {
@@ -170,11 +247,19 @@ Status Main(const Options& o) {
   {
     Episodes episodes(ckpt, model, o.seed * 1000 + 999);
     episodes.set_epsilon(o.epsilon);
+    if (log != nullptr) {
+      log->StartCase("healthy", "none", -1);
+      episodes.Log(log);
+    }
     MalfunctionDetector detector{MalfunctionDetectorOptions{}};
     for (int64_t e = 0; e < o.healthy; ++e) false_alarms += episodes.Run(e, detector).has_value();
   }
   for (const Case& c : cases) false_alarms += c.early;
   const double healthy_episodes = double(o.healthy) + double(cases.size()) * double(o.before);
+  if (csv) {
+    RQF_RETURN_IF_ERROR(csv->Commit().Annotate("--transitions"));
+    spdlog::info("wrote every transition the detectors saw to {}", o.transitions);
+  }
 
   fmt::print("\n{:<14} {:>9} {:>11} {:>13} {:>13}\n", "mode", "detected", "right leg", "median delay", "max delay");
   std::string json_modes;
@@ -222,6 +307,9 @@ int main(int argc, char** argv) {
   app.add_option("--seed", o.seed, "Seed of the environments and the exploration");
   app.add_option("--modes", o.modes, "The malfunction modes to measure (default: all four)")
       ->check(CLI::IsMember({"zero_action", "locked_joint", "inverted", "noisy:0.3"}));
+  app.add_option("--transitions", o.transitions,
+                 "Also write every transition fed to the detectors to this CSV (one row per agent and step; "
+                 "each case then runs all its --after episodes)");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
