@@ -229,7 +229,27 @@ std::optional<RejectReason> LearnerEngine::Ingest(const TransitionBatch& batch) 
     for (int64_t t = 0; t < steps; ++t) insert(t);
     limiter_.OnInserted(steps);
   }
+  // Each agent's mean square action over the batch, into its recent average (weight of the batch: its steps).
+  std::vector<double> batch_square(size_t(shape.num_agents), 0.0);
+  for (int64_t t = 0; t < steps; ++t) {
+    for (int j = 0; j < shape.num_agents; ++j) {
+      for (int k = 0; k < shape.action_dim; ++k) {
+        const double a = batch.actions()[size_t(t * action_block + j * shape.action_dim + k)];
+        batch_square[size_t(j)] += a * a / double(steps * shape.action_dim);
+      }
+    }
+  }
   std::lock_guard<std::mutex> lock(mu_);
+  const double keep = std::pow(1.0 - 1.0 / kRecentActionSpan, double(steps));
+  if (steps == 0) {
+    // nothing to average
+  } else if (recent_action_square_.empty()) {
+    recent_action_square_ = batch_square;
+  } else {
+    for (size_t j = 0; j < batch_square.size(); ++j) {
+      recent_action_square_[j] = keep * recent_action_square_[j] + (1.0 - keep) * batch_square[j];
+    }
+  }
   if (batch.policy_version() <= published_version_) {
     window_.policy_lag += double(published_version_ - batch.policy_version());
     ++window_.lag_batches;
@@ -466,6 +486,11 @@ std::string LearnerEngine::StatusJsonLocked() const {
     malfunctions += (malfunctions.size() > 1 ? "," : "") + entry.str();
   }
   malfunctions += "]";
+  std::string action_rms = "[";
+  for (double square : recent_action_square_) {
+    action_rms += fmt::format("{}{:.4g}", action_rms.size() > 1 ? "," : "", std::sqrt(square));
+  }
+  action_rms += "]";
   JsonLine detection;
   detection.Add("enabled", watch_ != nullptr).Add("detections", detections_);
   if (last_detected_agent_ >= 0) {
@@ -489,6 +514,7 @@ std::string LearnerEngine::StatusJsonLocked() const {
       .Add("final_test_pending", eval_.final_test_pending())
       .Raw("graph", JsonLine().Raw("edges", edges).Raw("team_weights", team_weights).str())
       .Raw("malfunctions", malfunctions)
+      .Raw("recent_action_rms", action_rms)
       .Raw("detection", detection.str());
   if (last_eval_) {
     json.Raw("last_eval", JsonLine()

@@ -279,6 +279,10 @@ class LearnerEngine {
   std::unique_ptr<MalfunctionWatch> watch_;  // with `detection` enabled; thread-safe itself
   int64_t detections_ = 0;                   // graph switches the watch caused (StatusJson)
   int last_detected_agent_ = -1;
+  // Per agent, the mean square of its recorded actions over about the last kRecentActionSpan accepted transitions
+  // (an exponentially weighted average; StatusJson gives its root): a leg whose actor records zeros shows 0.
+  static constexpr double kRecentActionSpan = 1000;
+  std::vector<double> recent_action_square_;  // guarded by mu_; empty until the first accepted batch
   CommandLedger commands_;       // operator commands replied to, by id
   bool operator_paused_ = false;  // an operator's pause is in force
   int64_t episode_reports_ = 0;  // every OnEpisode call, accepted or not (Control.episode_reports)

@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """rqf-ctl against a real run (rqf-launch: the learner, 2 train actors and 1 eval actor as processes over DDS):
 a bad command exits 2 and changes nothing; a malfunction breaks the leg once however often it is sent, and the
-actors apply it; a graph command changes c_j in learner.csv; a pause holds the env-step count and resume lets it
+actors apply it (the learner's recent actions of that leg fall to zero); a graph command changes c_j in learner.csv; a pause holds the env-step count and resume lets it
 go on; checkpoint writes one; stop ends the run, resumable. Every wait is bounded.
 
 Environment (set by CTest): RQF_LAUNCH, RQF_CTL, RQF_SOURCE_DIR."""
@@ -122,6 +122,14 @@ class CtlTest(unittest.TestCase):
                     text += f.read()
             return text.count("agent 2 malfunction zero_action from its next episode on") >= 2
         wait_for("both train actors to apply it", actors_logged, 30)
+
+        # The actors record zeros for the broken leg: the learner's recent actions of agent 2 (an exponentially
+        # weighted RMS over ~1,000 transitions) fall towards 0 while the other legs' stay.
+        def recent_action_rms():
+            rms = self.status_of_run().get("recent_action_rms", [])
+            return rms if len(rms) == 4 and rms[2] < 1e-3 else None
+        rms = wait_for("agent 2's recent actions at the learner to be zero", recent_action_rms, 60)
+        self.assertTrue(all(rms[j] > 0.05 for j in (0, 1, 3)), rms)
 
     def test_3_a_graph_command_changes_the_team_weights_in_learner_csv(self):
         rc, reply, _ = self.ctl("graph", "--preset", "paper_after", "--agent", "2")
