@@ -240,12 +240,10 @@ std::optional<RejectReason> LearnerEngine::Ingest(const TransitionBatch& batch) 
     }
   }
   std::lock_guard<std::mutex> lock(mu_);
-  const double keep = std::pow(1.0 - 1.0 / kRecentActionSpan, double(steps));
-  if (steps == 0) {
-    // nothing to average
-  } else if (recent_action_square_.empty()) {
-    recent_action_square_ = batch_square;
+  if (recent_action_square_.empty()) {
+    if (steps > 0) recent_action_square_ = batch_square;
   } else {
+    const double keep = std::pow(1.0 - 1.0 / kRecentActionSpan, double(steps));
     for (size_t j = 0; j < batch_square.size(); ++j) {
       recent_action_square_[j] = keep * recent_action_square_[j] + (1.0 - keep) * batch_square[j];
     }

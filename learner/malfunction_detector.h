@@ -132,7 +132,7 @@ class MalfunctionDetector {
 
   double AgentEvidence(int agent) const;
   static double GainEvidence(const JointModel& m);  // 1 / max(r, 0.1), or 1 where the gain says nothing
-  double NoiseEvidence(const std::array<JointModel, 2>& leg) const;  // 1 .. strong_evidence and beyond
+  double NoiseEvidence(const std::array<JointModel, 2>& leg) const;  // 1, rising to 4 at noise_rise and on
 
   MalfunctionDetectorOptions options_;
   std::vector<std::array<JointModel, 2>> agents_;

@@ -19,6 +19,7 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <iterator>
 #include <cmath>
 #include <filesystem>
 #include <optional>
@@ -74,9 +75,10 @@ class TransitionCsv {
   }
   void Row(int64_t episode, int step, int agent, bool broken, const std::array<float, 2>& action,
            const std::array<double, 2>& next_velocity, const Matrix<float>& observations) {
-    buffer_ += fmt::format("{},{},{},{},{},{},{},{},{},{},{}", case_, mode_, broken_agent_, episode, step, agent,
-                           broken ? 1 : 0, action[0], action[1], next_velocity[0], next_velocity[1]);
-    for (int i = 0; i < kObsDim; ++i) buffer_ += fmt::format(",{}", observations(i, agent));
+    auto out = std::back_inserter(buffer_);
+    fmt::format_to(out, "{},{},{},{},{},{},{},{},{},{},{}", case_, mode_, broken_agent_, episode, step, agent,
+                   broken ? 1 : 0, action[0], action[1], next_velocity[0], next_velocity[1]);
+    for (int i = 0; i < kObsDim; ++i) fmt::format_to(out, ",{}", observations(i, agent));
     buffer_ += '\n';
   }
   // Appends the buffered rows; the first error is kept for Commit.
