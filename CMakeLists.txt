@@ -44,6 +44,13 @@ if(RQF_OPENBLAS)
   add_compile_definitions(EIGEN_USE_BLAS RQF_HAVE_OPENBLAS)
 endif()
 
+# oneDNN 2.6 (libdnnl-dev, deploy/setup.sh): the learner's bf16 matrix products (common/learning/bf16_matmul.h).
+# Found by path rather than by its CMake package, which would link OpenCL (its GPU runtime) into every program.
+# It runs its parallel regions on OpenMP (libgomp), whose thread count rqf sets to 1 per calling thread.
+find_path(DNNL_INCLUDE_DIR oneapi/dnnl/dnnl.hpp REQUIRED)
+find_library(DNNL_LIBRARY dnnl REQUIRED)
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+
 # Headers are included from the source root ("common/learning/mlp.h") and generated code from the build root
 # ("idl/config.pb.h").
 include_directories(${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})

@@ -248,6 +248,7 @@ void ActorProcess::MonitorLoop() {
     beat.samples_per_s = PerSecond(s.steps_sent - at_beat.steps_sent, now - last_beat);
     beat.last_version_seen = s.weights_version;
     beat.timestamp_ns = RealtimeNowNs();
+    beat.env_steps_sent = s.credit_steps_sent;  // the learner counts what of it never arrived as lost
     (void)status_writer_->Write(beat);
     at_beat = s;
     last_beat = now;

@@ -280,9 +280,9 @@ void ActorWorker::TakeInbox() {
     }
     control_ = std::move(control);
     if (rebase_credit_) {
-      uint64_t received = 0;
+      uint64_t received = 0;  // or counted lost: what the new learner counts this actor's credit against
       for (const InsertCredit& credit : control_->insert_credit()) {
-        if (credit.actor_id() == options_.actor_id) received = credit.env_steps_received();
+        if (credit.actor_id() == options_.actor_id) received = credit.env_steps_received() + credit.env_steps_lost();
       }
       // Steps recorded but not sent yet (partial batches, the outbox) still count; the others the new
       // learner has, or has lost.
@@ -297,6 +297,7 @@ void ActorWorker::TakeInbox() {
                      options_.actor_id, credit_used_, rebased);
       }
       credit_used_ = rebased;
+      stats_.credit_steps_sent = received;
       rebase_credit_ = false;
     }
     if (control_->stop() && !stopped_) {
@@ -309,13 +310,16 @@ void ActorWorker::TakeInbox() {
 bool ActorWorker::FlushOutbox() {
   while (!outbox_.empty()) {
     const OutItem& item = outbox_.front();
-    if (const auto* batch = std::get_if<TransitionBatch>(&item)) {
+    if (auto* batch = std::get_if<TransitionBatch>(&outbox_.front())) {
+      // Stamped when sent, not when queued: a rebase for a new learner renumbers what is still queued.
+      batch->env_steps_before(stats_.credit_steps_sent);
       if (!sink_->Send(*batch)) {
         ++stats_.back_pressure_refusals;
         return false;
       }
       ++stats_.batches_sent;
       stats_.steps_sent += batch->num_steps();
+      stats_.credit_steps_sent += batch->num_steps();
     } else {
       if (!SendEpisodeReport(std::get<ActorEpisode>(item), *sink_)) {
         ++stats_.back_pressure_refusals;

@@ -31,8 +31,11 @@
 //     be lower than the newest held), a train worker acts with its last weights until the new learner's
 //     arrive, an eval worker drops its weights and forgets the rounds it ran (the new learner issues
 //     them again); the worker's count of sent env steps is set to the new learner's count of received
-//     ones (InsertCredit.env_steps_received) at its first control state, since steps sent after the
-//     learner's checkpoint are lost to it.
+//     ones (InsertCredit.env_steps_received + env_steps_lost) at its first control state, since steps sent
+//     after the learner's checkpoint are lost to it.
+//   - lost samples: each batch carries env_steps_before (the credit's count of env steps sent before it) and
+//     the shell's heartbeat the count sent, so that the learner can count steps lost on the way as spent
+//     credit (learner/actor_ledger.h) instead of waiting for them forever.
 // A step on which MuJoCo diverged produces no transition and ends its episode (reported, truncated).
 //
 // Seeds: env k of actor a is seeded from Rng(run.seed).Derive(1000 + a) and k (VectorEnv's base + k rule);
@@ -109,6 +112,9 @@ const char* TickOutcomeName(TickOutcome outcome);
 struct ActorWorkerStats {
   int64_t env_steps = 0;   // transitions recorded (diverged steps excluded)
   int64_t steps_sent = 0;  // env steps in batches the sink accepted
+  // Train: the same, by the insert credit's count (rebased to the learner's env_steps_received + env_steps_lost
+  // when a new learner is met): each batch's env_steps_before, and the heartbeat's env_steps_sent.
+  uint64_t credit_steps_sent = 0;
   int64_t batches_sent = 0;
   int64_t episodes_reported = 0;  // reports the sink accepted
   int64_t episodes_finished = 0;
@@ -216,7 +222,8 @@ class ActorWorker {
   std::vector<EnvSlot> slots_;
   std::deque<OutItem> outbox_;
   uint64_t next_sequence_ = 0;
-  // Train: env steps counted against the insert credit (recorded ones; rebased on a new learner).
+  // Train: env steps counted against the insert credit (recorded ones; rebased on a new learner). Equals
+  // stats_.credit_steps_sent plus the steps recorded and not sent yet (partial batches, the outbox).
   uint64_t credit_used_ = 0;
   bool rebase_credit_ = false;     // at the next control state (a new learner's)
   bool replace_weights_ = false;   // the next weights replace those held (a new learner's)

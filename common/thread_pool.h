@@ -7,6 +7,7 @@
 // Thread safety: ParallelFor may be called from one thread at a time.
 #pragma once
 
+#include <algorithm>
 #include <condition_variable>
 #include <functional>
 #include <mutex>
@@ -14,6 +15,14 @@
 #include <vector>
 
 namespace rqf {
+
+// The update threads a learner uses unless told otherwise: one per hardware thread (at most 64), so that the
+// update runs on every core the actors leave idle between their short env steps. Measured on the 2-core
+// machine (docs/BENCHMARKS.md, rqf-bench-run): 2 threads beat 1 for a whole run although the actors share
+// the cores.
+inline int DefaultUpdateThreads() {
+  return int(std::min(64u, std::max(1u, std::thread::hardware_concurrency())));
+}
 
 class ThreadPool {
  public:

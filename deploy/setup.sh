@@ -7,8 +7,8 @@ set -euo pipefail
 packages=(
   # toolchain
   build-essential cmake pkg-config git
-  # learning core
-  libeigen3-dev libopenblas-dev
+  # learning core; oneDNN for the learner's bf16 matrix products (learner.matmul_precision: BF16)
+  libeigen3-dev libopenblas-dev libdnnl-dev
   # transport: Fast DDS 2.9, its code generator (Java) and CLI (discovery server, shm clean)
   libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools default-jre-headless
   # a second DDS implementation, for the interoperability test of the wire types

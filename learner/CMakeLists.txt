@@ -1,6 +1,7 @@
 # rqf_learner_core: what the learner holds besides the learning core — replay, rate limiting, the
 # experiment schedule — free of DDS so that it is testable in one process.
 add_library(rqf_learner_core
+  episode_chains.cc
   replay_buffer.cc
   rate_limiter.cc
 )
@@ -19,6 +20,8 @@ target_link_libraries(rqf_learner_state PUBLIC protobuf::libprotobuf)
 target_compile_options(rqf_learner_state PRIVATE -Wno-extra -Wno-unused-parameter)
 
 add_library(rqf_learner_engine STATIC
+  actor_ledger.cc
+  checksummed_file.cc
   csv_writer.cc
   epsilon_schedule.cc
   evaluation_rounds.cc
@@ -38,10 +41,14 @@ add_library(rqf_learner_engine STATIC
 )
 target_link_libraries(rqf_learner_engine PUBLIC rqf_learner_core rqf_learner_state rqf_config rqf_config_specs rqf_schemas rqf_idl
                       rqf_atomic_file spdlog::spdlog)
+# zlib's crc32() checksums the checkpoint files (learner/checksummed_file.h).
+find_package(ZLIB REQUIRED)
+target_link_libraries(rqf_learner_engine PRIVATE ZLIB::ZLIB)
 
 # rqf_learner_process: the DDS shell around the engine (learner/learner_process.h), kept apart from main so
 # that it is testable; rqf-learner is the process.
 add_library(rqf_learner_process STATIC
+  another_run_check.cc
   learner_process.cc
 )
 target_link_libraries(rqf_learner_process PUBLIC rqf_learner_engine rqf_transport rqf_transport_config rqf_atomic_file spdlog::spdlog)

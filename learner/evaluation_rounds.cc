@@ -51,35 +51,40 @@ bool EvaluationRounds::QueueFinalTest(int64_t global_episodes, int phase) {
   return true;
 }
 
-void EvaluationRounds::Activate(uint64_t latest_version, int current_phase) {
-  if (active_ || queue_.empty() || latest_version == 0) return;
+void EvaluationRounds::Activate(uint64_t version, int current_phase, int64_t weights_episode) {
+  if (active_ || queue_.empty() || version == 0) return;
   EvalRoundRequest request = queue_.front();
   queue_.pop_front();
   if (!request.final_test) request.phase = current_phase;
   request.round_id = next_round_id_++;
-  request.pinned_version = latest_version;
+  request.pinned_version = version;
+  request.weights_episode = weights_episode;
   active_ = request;
   returns_.clear();
   stable_ = 0;
   total_length_ = 0;
   trajectories_.clear();
-  spdlog::info("learner: evaluation round {} ({} episodes{}) requested with weights version {}",
+  spdlog::info("learner: evaluation round {} ({} episodes{}, due at episode {}) requested with weights version {} "
+               "(of episode {})",
                request.round_id, request.episodes, request.final_test ? ", final test" : "",
-               request.pinned_version);
+               request.global_episode, request.pinned_version, request.weights_episode);
 }
 
-std::optional<EvalRoundRequest> EvaluationRounds::Reissue(uint64_t latest_version) {
-  if (!active_ || latest_version == 0) return std::nullopt;
+std::optional<EvalRoundRequest> EvaluationRounds::Reissue(uint64_t version, int64_t weights_episode) {
+  if (!active_ || version == 0) return std::nullopt;
   const uint64_t old_id = active_->round_id, old_version = active_->pinned_version;
   active_->round_id = next_round_id_++;
-  active_->pinned_version = latest_version;
+  active_->pinned_version = version;
+  active_->weights_episode = weights_episode;
   returns_.clear();
   stable_ = 0;
   total_length_ = 0;
   trajectories_.clear();
   ++reissued_rounds_;
-  spdlog::warn("learner: evaluation round {} (version {}) is issued again as round {} with weights version {}",
-               old_id, old_version, active_->round_id, latest_version);
+  spdlog::warn(
+      "learner: evaluation round {} (version {}) is issued again as round {} with weights version {}; it stays "
+      "filed at episode {}, its weights are of episode {} (eval.csv's weights_episode)",
+      old_id, old_version, active_->round_id, version, active_->global_episode, weights_episode);
   return active_;
 }
 

@@ -23,7 +23,11 @@ struct EvalRoundRequest {
   uint64_t round_id = 0;        // 1, 2, 3, ... over all rounds of the run, periodic and final
   uint64_t pinned_version = 0;  // the weights version every episode of the round must use
   int episodes = 0;
-  int64_t global_episode = 0;  // training episodes when the round fell due
+  int64_t global_episode = 0;  // training episodes when the round fell due (where eval.csv plots it)
+  // Training episodes when pinned_version was published: the episode the measured weights are of
+  // (<= global_episode for a round pinned at once; larger for a round issued again with newer weights),
+  // -1 if unknown (a version published before a resume).
+  int64_t weights_episode = -1;
   bool final_test = false;     // end-of-phase test (Table I) rather than a periodic round
   int phase = 0;               // schedule phase the round measures
 };
@@ -59,15 +63,17 @@ class EvaluationRounds {
   // Queues a final test round of phase `phase` (no-op when final_test_episodes is 0); returns whether one
   // was queued.
   bool QueueFinalTest(int64_t global_episodes, int phase);
-  // Activates the first queued round if none is active, pinned to `latest_version`; a periodic round
-  // measures `current_phase` (the schedule's phase now: the malfunctions its episodes run with), a final
-  // test the phase it was queued for. Nothing is activated while latest_version is 0 (no weights yet).
-  void Activate(uint64_t latest_version, int current_phase = 0);
+  // Activates the first queued round if none is active, pinned to `version` (published at training episode
+  // `weights_episode`); a periodic round measures `current_phase` (the schedule's phase now: the malfunctions
+  // its episodes run with), a final test the phase it was queued for. Nothing is activated while version is
+  // 0 (no weights yet).
+  void Activate(uint64_t version, int current_phase = 0, int64_t weights_episode = -1);
 
-  // Issues the active round again under a new round id, pinned to `latest_version`, dropping the episodes
-  // it has (for a round nobody can run: see evaluation.stalled_round_timeout_s). Returns the new request, or
-  // nullopt if no round is active or latest_version is 0.
-  std::optional<EvalRoundRequest> Reissue(uint64_t latest_version);
+  // Issues the active round again under a new round id, pinned to `version` (published at `weights_episode`),
+  // dropping the episodes it has (for a round nobody can run: see evaluation.stalled_round_timeout_s). The
+  // round keeps its global_episode (where it fell due); its weights_episode becomes the new version's.
+  // Returns the new request, or nullopt if no round is active or version is 0.
+  std::optional<EvalRoundRequest> Reissue(uint64_t version, int64_t weights_episode = -1);
 
   const std::optional<EvalRoundRequest>& active() const { return active_; }
   bool idle() const { return !active_ && queue_.empty(); }

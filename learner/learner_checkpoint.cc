@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "common/atomic_file.h"
+#include "learner/checksummed_file.h"
 
 namespace rqf {
 namespace {
@@ -145,19 +146,24 @@ CheckpointPaths CheckpointPathsFor(const std::filesystem::path& checkpoint_file)
 Status WriteProtoFile(const google::protobuf::MessageLite& message, const std::filesystem::path& path) {
   std::string bytes;
   if (!message.SerializeToString(&bytes)) return InternalError("cannot serialise " + message.GetTypeName());
-  return WriteFileAtomically(path, bytes);
+  return WriteFileAtomically(path, FrameWithChecksum(bytes));
 }
 
-Status ReadProtoFile(const std::filesystem::path& path, google::protobuf::MessageLite* message) {
+Status ReadProtoFile(const std::filesystem::path& path, google::protobuf::MessageLite* message,
+                     bool* verified) {
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) return NotFoundError(path.string() + " does not exist");
   std::ifstream in(path, std::ios::binary);
   if (!in) return IoError("cannot read " + path.string() + ": " + std::strerror(errno));
   std::ostringstream buffer;
   buffer << in.rdbuf();
-  if (!message->ParseFromString(buffer.str())) {
+  if (in.bad()) return IoError("cannot read " + path.string() + ": " + std::strerror(errno));
+  StatusOr<CheckedPayload> checked = UnframeChecksummed(std::move(buffer).str());
+  if (!checked.ok()) return checked.status().Annotate(path.string() + " is damaged");
+  if (!message->ParseFromString(checked->payload)) {
     return DataLossError(path.string() + " is not a valid " + message->GetTypeName());
   }
+  if (verified != nullptr) *verified = checked->verified;
   return Status::Ok();
 }
 
@@ -175,6 +181,46 @@ StatusOr<std::filesystem::path> LatestCheckpoint(const std::filesystem::path& di
   if (ec) return NotFoundError("cannot list " + dir.string() + ": " + ec.message());
   if (best < 0) return NotFoundError("no checkpoint in " + dir.string());
   return best_path;
+}
+
+StatusOr<WholeCheckpoint> NewestWholeCheckpoint(const std::filesystem::path& dir) {
+  std::error_code ec;
+  std::vector<std::pair<int64_t, std::filesystem::path>> found;
+  for (const auto& entry : std::filesystem::directory_iterator(dir, ec)) {
+    const int64_t updates = CheckpointUpdates(entry.path().filename().string());
+    if (updates >= 0) found.emplace_back(updates, entry.path());
+  }
+  if (ec) return NotFoundError("cannot list " + dir.string() + ": " + ec.message());
+  if (found.empty()) return NotFoundError("no checkpoint in " + dir.string());
+  std::sort(found.rbegin(), found.rend());  // newest first
+  WholeCheckpoint whole;
+  for (const auto& [updates, file] : found) {
+    const CheckpointPaths paths = CheckpointPathsFor(file);
+    checkpoint::Checkpoint ckpt;
+    learner::LearnerSidecar sidecar;
+    Status status = ReadProtoFile(paths.checkpoint, &ckpt);
+    if (status.ok()) {
+      status = ReadProtoFile(paths.sidecar, &sidecar);
+      if (status.code() == StatusCode::kNotFound) {
+        status = DataLossError(file.string() + ": its sidecar " + paths.sidecar.filename().string() +
+                               " is missing");
+      }
+    }
+    if (status.ok() && sidecar.updates() != ckpt.counters().updates()) {
+      status = DataLossError(paths.sidecar.string() + " is of another checkpoint (" +
+                             std::to_string(sidecar.updates()) + " updates, the checkpoint " +
+                             std::to_string(ckpt.counters().updates()) + ")");
+    }
+    if (status.ok()) {
+      whole.checkpoint = file;
+      return whole;
+    }
+    whole.skipped.push_back(status.message());  // names the file and why
+  }
+  std::string reasons;
+  for (const std::string& why : whole.skipped) reasons += "\n  " + why;
+  return DataLossError("no whole checkpoint in " + dir.string() + " (each of the " +
+                       std::to_string(found.size()) + " is damaged):" + reasons);
 }
 
 Status PruneCheckpoints(const std::filesystem::path& dir, int keep) {

@@ -4,7 +4,9 @@
 //   ckpt-<updates>.binpb.sidecar.binpb         LearnerSidecar (learner/learner_state.proto)
 //   ckpt-<updates>.binpb.replay                optional replay contents (learner/replay_snapshot.h)
 // Every file is written atomically (temp + fsync + rename), so a crash leaves the previous checkpoint
-// whole; a checkpoint file without its sidecar is never produced.
+// whole; a checkpoint file without its sidecar is never produced. The checkpoint and the sidecar carry the
+// CRC-32 of their bytes (learner/checksummed_file.h), verified on every read: a file damaged later (bytes
+// flipped, cut short, a sidecar deleted) is reported, and a resume falls back to the newest whole checkpoint.
 #pragma once
 
 #include <cstdint>
@@ -13,9 +15,9 @@
 #include <vector>
 
 #include "common/learning/relational_graph.h"
+#include "common/learning/td_update.h"
 #include "common/rng.h"
 #include "common/status.h"
-#include "common/learning/td_update.h"
 #include "idl/checkpoint.pb.h"
 #include "learner/learner_state.pb.h"
 
@@ -44,13 +46,27 @@ struct CheckpointPaths {
 CheckpointPaths CheckpointPathsFor(const std::filesystem::path& dir, int64_t updates);
 CheckpointPaths CheckpointPathsFor(const std::filesystem::path& checkpoint_file);
 
-// Binary protobuf, atomically.
+// Binary protobuf in its checksum frame (learner/checksummed_file.h), atomically.
 Status WriteProtoFile(const google::protobuf::MessageLite& message, const std::filesystem::path& path);
-// kNotFound, kIoError, or kDataLoss when the bytes do not parse.
-Status ReadProtoFile(const std::filesystem::path& path, google::protobuf::MessageLite* message);
+// kNotFound, kIoError, or kDataLoss naming the file and why: its checksum does not match, it is cut short, or
+// its bytes do not parse. A file of the format before checksums (no frame) is read unverified; *verified
+// (if given) says which.
+Status ReadProtoFile(const std::filesystem::path& path, google::protobuf::MessageLite* message,
+                     bool* verified = nullptr);
 
-// The newest checkpoint file (highest update count) in `dir`; kNotFound if there is none.
+// The newest checkpoint file (highest update count) in `dir`, whole or not; kNotFound if there is none.
 StatusOr<std::filesystem::path> LatestCheckpoint(const std::filesystem::path& dir);
+
+// A checkpoint to resume from, and why each newer one was passed over (a sentence naming the damaged file,
+// newest first).
+struct WholeCheckpoint {
+  std::filesystem::path checkpoint;
+  std::vector<std::string> skipped;
+};
+// The newest checkpoint in `dir` whose checkpoint file and sidecar are whole: both exist, their checksums
+// match, both parse, and the sidecar's update count is the checkpoint's. kNotFound if `dir` holds no
+// checkpoint; kDataLoss naming every checkpoint and why if none is whole.
+StatusOr<WholeCheckpoint> NewestWholeCheckpoint(const std::filesystem::path& dir);
 // Deletes all but the newest `keep` checkpoints (with their sidecars and replay snapshots).
 Status PruneCheckpoints(const std::filesystem::path& dir, int keep);
 

@@ -64,6 +64,10 @@ UpdateOptions UpdateFromConfig(const config::RunConfig& config) {
   update.top_fraction = learner.top_fraction();
   update.max_gradient_norm = learner.max_gradient_norm();
   update.reward_clip = learner.reward_clip();
+  update.reward_scale = learner.reward_scale();
+  update.team_weight_mean = learner.team_weight_mean();
+  update.matmul_precision =
+      learner.matmul_precision() == config::LearnerConfig::BF16 ? MatmulPrecision::kBf16 : MatmulPrecision::kFp32;
   return update;
 }
 
@@ -212,10 +216,11 @@ std::optional<RejectReason> LearnerEngine::Ingest(const TransitionBatch& batch) 
   // Step t of the batch is, per field, one contiguous (dim x num_agents) column-major block.
   auto insert = [&](int64_t t) {
     using ConstMap = Eigen::Map<const Matrix<float>>;
-    replay_.Insert(
+    episode_chains_.Insert(
+        &replay_, batch.actor_id(),
         ConstMap(batch.obs().data() + t * obs_block, shape.observation_dim, shape.num_agents),
         ConstMap(batch.actions().data() + t * action_block, shape.action_dim, shape.num_agents),
-        batch.team_reward()[t], batch.terminal()[t],
+        batch.team_reward()[t], batch.terminal()[t], batch.truncated()[t],
         ConstMap(batch.next_obs().data() + t * obs_block, shape.observation_dim, shape.num_agents));
   };
   if (config_.learner().lockstep()) {
@@ -366,7 +371,21 @@ CommandReply LearnerEngine::ApplyCommand(const OperatorCommand& command) {
   std::optional<std::string> first_message;  // of the first reply to this command id, if it was applied before
   if (request.ok()) {
     std::lock_guard<std::mutex> lock(mu_);
-    if (const CommandReply* first = commands_.Find(command.command_id())) first_message = first->message();
+    if (const CommandLedger::Entry* first = commands_.Find(command.command_id())) {
+      if (first->request == request->Describe()) {
+        first_message = first->reply.message();
+      } else {
+        // The same id for another command is an operator's mistake, not a retransmission: applying nothing
+        // while answering "duplicate" would leave, say, a paused run paused after a "resume".
+        request = InvalidArgumentError(fmt::format(
+            "command id '{}' was already used for another command ('{}'); '{}' is not applied: give it a new id",
+            command.command_id(), first->request, request->Describe()));
+      }
+    } else if (request->kind == OperatorRequest::Kind::kRepair &&
+               !schedule_.malfunctions().contains(request->malfunction.agent())) {
+      request = InvalidArgumentError(fmt::format("agent {} is not broken (no malfunction in force): nothing to repair",
+                                                 request->malfunction.agent()));
+    }
   }
   // A checkpoint is written before mu_ is taken: WriteCheckpoint takes the update lock, which comes first.
   StatusOr<std::filesystem::path> checkpoint = FailedPreconditionError("no checkpoint was asked for");
@@ -393,7 +412,7 @@ CommandReply LearnerEngine::ApplyCommand(const OperatorCommand& command) {
   }
   reply.status_json(StatusJsonLocked());
   // A rejected command changed nothing, so there is nothing to protect from a repeat.
-  if (reply.result() == kReplyApplied || reply.result() == kReplyFailed) commands_.Remember(reply);
+  if (reply.result() == kReplyApplied || reply.result() == kReplyFailed) commands_.Remember(reply, request->Describe());
 
   const char* result = ReplyResultName(reply.result());
   const std::string text = fmt::format("learner: episode {}: operator '{}' command {} ({}) {}: {}", global_episodes_,
@@ -431,7 +450,7 @@ std::string LearnerEngine::ApplyRequestLocked(const OperatorRequest& request) {
       schedule_.ChangeMalfunction(request.malfunction);
       // A repaired leg may break again, and the detector may name it again.
       if (request.kind == OperatorRequest::Kind::kRepair && watch_) watch_->Readmit(request.malfunction.agent());
-      eval_.Activate(published_version_, schedule_.phase());
+      ActivateEvalLocked();
       return request.Describe() + fmt::format(" (phase {} begins; actors apply it from their next episode)",
                                               schedule_.phase());
     case OperatorRequest::Kind::kGraph: {
@@ -506,6 +525,9 @@ std::string LearnerEngine::StatusJsonLocked() const {
       .Add("env_steps", env_steps_base_ + limiter_.inserted())
       .Add("updates", TotalUpdatesLocked())
       .Add("replay_size", int64_t(replay_.size()))
+      // Replayed steps linked to their episode's previous step (n-step returns): about 99% of all with
+      // 100-step episodes; far fewer would mean the links are not found.
+      .Add("replay_linked_steps", episode_chains_.linked())
       .Add("epsilon", epsilon_.At(global_episodes_))
       .Add("weights_version", published_version_)
       .Add("operator_paused", operator_paused_)
@@ -538,7 +560,7 @@ void LearnerEngine::AdvanceLocked() {
       if (final_test_for_event_ != event) {
         final_test_for_event_ = event;
         eval_.QueueFinalTest(global_episodes_, schedule_.phase());
-        phase_policy_due_ = schedule_.phase();
+        policy_phase_queued_ = schedule_.phase();  // its policy file is written once the test is pinned
         spdlog::info("learner: end of phase {} at episode {}: final test before schedule event {}",
                      schedule_.phase(), global_episodes_, event);
         break;
@@ -555,7 +577,49 @@ void LearnerEngine::AdvanceLocked() {
     spdlog::info("learner: {} training episodes reached{}", global_episodes_,
                  end_test_done_ ? "" : "; final test before stopping");
   }
-  eval_.Activate(published_version_, schedule_.phase());
+  ActivateEvalLocked();
+}
+
+uint64_t LearnerEngine::EvalPinVersionLocked() const {
+  const auto now = std::chrono::steady_clock::now();
+  uint64_t pin = 0;
+  for (const auto& [id, held] : eval_actor_versions_) {
+    if (held.version == 0 || now - held.heard > kEvalActorHeardWindow) continue;
+    pin = pin == 0 ? held.version : std::min(pin, held.version);
+  }
+  // A heartbeat's version is up to a second old: with versions published faster than that, the eval actor
+  // may have let it go (it keeps its last 16) before the round reaches it. Only a recent one is pinned.
+  if (pin == 0 || pin > published_version_ || published_version_ - pin > kEvalPinSlack) return published_version_;
+  return pin;
+}
+
+int64_t LearnerEngine::WeightsEpisodeLocked(uint64_t version) const {
+  const auto it = version_episodes_.find(version);
+  return it == version_episodes_.end() ? -1 : it->second;
+}
+
+void LearnerEngine::ActivateEvalLocked() {
+  const uint64_t version = EvalPinVersionLocked();
+  eval_.Activate(version, schedule_.phase(), WeightsEpisodeLocked(version));
+  NotePhasePolicyLocked();
+}
+
+void LearnerEngine::NotePhasePolicyLocked() {
+  const auto& active = eval_.active();
+  if (!active || !active->final_test || active->phase != policy_phase_queued_ || active->round_id == policy_round_)
+    return;
+  policy_round_ = active->round_id;
+  phase_policy_version_ = active->pinned_version;
+  const auto it = recent_weights_.find(active->pinned_version);
+  phase_policy_weights_.reset();
+  if (it != recent_weights_.end()) phase_policy_weights_ = it->second;
+  phase_policy_due_ = active->phase;
+}
+
+void LearnerEngine::OnEvalActorVersion(uint32_t actor_id, uint64_t version,
+                                       std::chrono::steady_clock::time_point now) {
+  std::lock_guard<std::mutex> lock(mu_);
+  eval_actor_versions_[actor_id] = {version, now};
 }
 
 bool LearnerEngine::TrainingFrozenLocked() const {
@@ -570,7 +634,8 @@ void LearnerEngine::RunOneUpdateLocked() {
     std::lock_guard<std::mutex> lock(mu_);
     graph = update_graph_;
   }
-  replay_.Sample(config_.learner().batch_size(), sample_rng_, &batch_);
+  replay_.Sample(config_.learner().batch_size(), sample_rng_, &batch_,
+                 NStepReturns{.n = config_.learner().n_step(), .gamma = config_.learner().gamma()});
   std::vector<AgentNetworks<float>>* twin = twin_team_.empty() ? nullptr : &twin_team_;
   UpdateDiagnostics diagnostics = algorithm_ == config::LearnerConfig::IQF
                                       ? updater_.IndependentUpdate(team_, batch_, update_rng_, twin)
@@ -673,7 +738,14 @@ std::optional<Params> LearnerEngine::MaybeWeights() {
   }
   Params params = WeightsLocked(version);
   std::lock_guard<std::mutex> lock(mu_);
-  eval_.Activate(published_version_, schedule_.phase());  // a round may have waited for the first weights
+  version_episodes_[version] = global_episodes_;
+  while (version_episodes_.size() > kVersionEpisodesKept) version_episodes_.erase(version_episodes_.begin());
+  if (!options_.run_dir.empty()) {
+    // For the policy file of a phase's final test, which may be pinned to a version an eval actor holds.
+    recent_weights_[version] = params;
+    while (recent_weights_.size() > kRecentWeightsKept) recent_weights_.erase(recent_weights_.begin());
+  }
+  ActivateEvalLocked();  // a round may have waited for the first weights
   return params;
 }
 
@@ -732,10 +804,12 @@ Control LearnerEngine::ControlState() const {
     InsertCredit wire;
     wire.actor_id(id);
     wire.env_steps_received(uint64_t(ledger.env_steps_received));
+    wire.env_steps_lost(uint64_t(ledger.env_steps_lost));
     if (asynchronous && !frozen) {
       wire.env_steps_allowed(std::numeric_limits<uint64_t>::max());
     } else {
-      wire.env_steps_allowed(uint64_t(ledger.env_steps_received + (credit + n - 1) / n));
+      // Lost steps count as spent: granted against received alone, they would hold the credit forever.
+      wire.env_steps_allowed(uint64_t(ledger.env_steps_accounted() + (credit + n - 1) / n));
     }
     control.insert_credit().push_back(wire);
   }
@@ -748,6 +822,11 @@ Control LearnerEngine::ControlState() const {
   control.eval_request(request);
   control.stop(done);
   return control;
+}
+
+int64_t LearnerEngine::OnActorSentCount(uint32_t actor_id, uint64_t env_steps_sent,
+                                        std::chrono::steady_clock::time_point now) {
+  return validator_.OnActorSentCount(actor_id, env_steps_sent, now, options_.lost_transitions_grace);
 }
 
 bool LearnerEngine::ReissueStalledEvalRound(std::chrono::steady_clock::time_point now) {
@@ -764,8 +843,12 @@ bool LearnerEngine::ReissueStalledEvalRound(std::chrono::steady_clock::time_poin
   }
   const auto timeout = std::chrono::duration<double>(config_.evaluation().stalled_round_timeout_s());
   if (now - round_progress_at_ < timeout) return false;
-  const auto reissued = eval_.Reissue(published_version_);
+  // A version the eval actors report holding, unless that is the stalled one (an actor never got it).
+  uint64_t version = EvalPinVersionLocked();
+  if (version <= active->pinned_version) version = published_version_;
+  const auto reissued = eval_.Reissue(version, WeightsEpisodeLocked(version));
   if (!reissued) return false;
+  NotePhasePolicyLocked();
   watched_round_ = reissued->round_id;
   round_progress_at_ = now;
   return true;
@@ -775,7 +858,12 @@ LearnerStats LearnerEngine::Stats() const {
   LearnerStats stats;
   stats.rejected_by_reason = validator_.RejectedByReason();
   stats.rejected_total = validator_.rejected_total();
+  for (const auto& [id, ledger] : validator_.actors()) {
+    if (ledger.env_steps_lost > 0) stats.env_steps_lost_by_actor[id] = ledger.env_steps_lost;
+    stats.env_steps_lost += ledger.env_steps_lost;
+  }
   stats.replay_size = replay_.size();
+  stats.replay_linked_steps = episode_chains_.linked();
   std::lock_guard<std::mutex> lock(mu_);
   stats.updates = TotalUpdatesLocked();
   stats.env_steps = env_steps_base_ + limiter_.inserted();
@@ -812,16 +900,19 @@ Status LearnerEngine::FlushMetrics() {
 Status LearnerEngine::MaybeCheckpoint() {
   if (options_.run_dir.empty()) return Status::Ok();
   int phase_policy = -1;
+  std::optional<Params> tested;
   {
     std::lock_guard<std::mutex> lock(mu_);
     std::swap(phase_policy, phase_policy_due_);
+    if (phase_policy >= 0) tested = phase_policy_weights_;
   }
   if (phase_policy >= 0) {
     const std::filesystem::path dir = options_.run_dir / "checkpoints";
     std::error_code ec;
     std::filesystem::create_directories(dir, ec);
     if (ec) return IoError("cannot create " + dir.string() + ": " + ec.message());
-    RQF_RETURN_IF_ERROR(SavePolicy(dir / fmt::format("phase-{}-final.binpb", phase_policy)));
+    RQF_RETURN_IF_ERROR(
+        SavePolicyOf(dir / fmt::format("phase-{}-final.binpb", phase_policy), tested ? &*tested : nullptr));
   }
   const int64_t every = config_.learner().checkpoint_every_updates();
   if (every <= 0) return Status::Ok();
@@ -885,6 +976,7 @@ Status LearnerEngine::FillCheckpoint(checkpoint::Checkpoint* checkpoint, learner
       state->set_batches_accepted(ledger.batches_accepted);
       state->set_batches_lost(ledger.batches_lost);
       state->set_restarts(ledger.restarts);
+      state->set_env_steps_lost(ledger.env_steps_lost);
     }
     for (const auto& [reason, count] : episodes_rejected_)
       (*sidecar.mutable_episodes_rejected())[reason] = count;
@@ -909,10 +1001,24 @@ Status LearnerEngine::FillCheckpoint(checkpoint::Checkpoint* checkpoint, learner
 }
 
 Status LearnerEngine::SavePolicy(const std::filesystem::path& policy_file) {
+  return SavePolicyOf(policy_file, nullptr);
+}
+
+Status LearnerEngine::SavePolicyOf(const std::filesystem::path& policy_file, const Params* weights) {
   std::lock_guard<std::mutex> update_lock(update_mu_);
   checkpoint::Checkpoint ckpt;
   learner::LearnerSidecar sidecar;
   RQF_RETURN_IF_ERROR(FillCheckpoint(&ckpt, &sidecar));
+  if (weights != nullptr && int(weights->agents().size()) == ckpt.agents_size()) {
+    // The prediction networks of the published version `weights` (the tested policy); the rest as now.
+    ckpt.set_weights_version(weights->version());
+    ckpt.mutable_counters()->set_updates(int64_t(weights->update_count()));
+    for (int j = 0; j < ckpt.agents_size(); ++j) {
+      const std::vector<float>& values = weights->agents()[j].values();
+      auto* prediction = ckpt.mutable_agents(j)->mutable_prediction();
+      prediction->Assign(values.begin(), values.end());
+    }
+  }
   RQF_RETURN_IF_ERROR(WriteProtoFile(ckpt, policy_file));
   spdlog::info("learner: policy {} ({} updates, {} episodes, weights version {})", policy_file.string(),
                ckpt.counters().updates(), ckpt.counters().global_episodes(), ckpt.weights_version());
@@ -937,8 +1043,13 @@ Status LearnerEngine::SaveCheckpoint(const std::filesystem::path& checkpoint_fil
 
 Status LearnerEngine::RestoreLatest() {
   if (options_.run_dir.empty()) return FailedPreconditionError("no run directory to resume from");
-  RQF_ASSIGN_OR_RETURN(std::filesystem::path latest, LatestCheckpoint(options_.run_dir / "checkpoints"));
-  return Restore(latest);
+  RQF_ASSIGN_OR_RETURN(const WholeCheckpoint whole, NewestWholeCheckpoint(options_.run_dir / "checkpoints"));
+  for (const std::string& why : whole.skipped) spdlog::warn("learner: a damaged checkpoint is skipped: {}", why);
+  if (!whole.skipped.empty()) {
+    spdlog::warn("learner: resuming from {}, the newest whole checkpoint: the updates after it are redone",
+                 whole.checkpoint.string());
+  }
+  return Restore(whole.checkpoint);
 }
 
 Status LearnerEngine::Restore(const std::filesystem::path& checkpoint_file) {
@@ -1006,6 +1117,7 @@ Status LearnerEngine::Restore(const std::filesystem::path& checkpoint_file) {
     ledger.batches_accepted = state.batches_accepted();
     ledger.batches_lost = state.batches_lost();
     ledger.restarts = state.restarts();
+    ledger.env_steps_lost = state.env_steps_lost();
   }
   if (!validator_.Restore(rejected, ledgers)) return DataLossError(where + ": unknown rejection reason");
 

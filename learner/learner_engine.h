@@ -61,6 +61,7 @@
 #include "learner/malfunction_watch.h"
 #include "learner/operator_command.h"
 #include "learner/rate_limiter.h"
+#include "learner/episode_chains.h"
 #include "learner/replay_buffer.h"
 #include "learner/sample_validator.h"
 
@@ -91,6 +92,10 @@ struct LearnerEngineOptions {
   int keep_checkpoints = 3;
   // Where samples arrive ("DDS domain 0, topic prefix 'rqf'"), named by the warning about another run there.
   std::string transport;
+  // How long env steps that an actor's heartbeat says it sent may take to arrive before they count as lost
+  // (OnActorSentCount). Longer than a batch's way through DDS on a loaded machine; a batch that comes later
+  // still is received all the same (the lost count goes down again).
+  std::chrono::milliseconds lost_transitions_grace{5000};
 
   // Empty if valid, else a message naming the field.
   std::string Validate() const;
@@ -100,6 +105,7 @@ struct LearnerStats {
   int64_t updates = 0;
   int64_t env_steps = 0;  // joint transitions inserted (accepted env steps), all time
   int64_t replay_size = 0;
+  int64_t replay_linked_steps = 0;  // inserted with their episode's previous step (learner/episode_chains.h)
   int64_t global_episodes = 0;  // training episodes counted
   int phase = 0;                // schedule phase
   double epsilon = 0;
@@ -114,6 +120,10 @@ struct LearnerStats {
   int64_t stale_eval_episodes = 0;
   std::optional<EvalRoundResult> last_eval;
   std::map<std::string, int64_t> rejected_by_reason;  // transition batches
+  // Env steps the actors sent that never arrived (learner/actor_ledger.h), all together and per actor id (those
+  // with any).
+  int64_t env_steps_lost = 0;
+  std::map<uint32_t, int64_t> env_steps_lost_by_actor;
   int64_t rejected_total = 0;
   std::map<std::string, int64_t> episodes_rejected;  // episode reports
   UpdateDiagnostics last_update;
@@ -131,6 +141,12 @@ class LearnerEngine {
   // Validates `batch`; if accepted, inserts its steps into replay (and in lockstep mode runs the updates
   // they allow). Returns nullopt if accepted, else the rejection reason (counted and logged).
   std::optional<RejectReason> Ingest(const TransitionBatch& batch);
+
+  // A train actor's heartbeat says it has sent `env_steps_sent` env steps (by its count of the insert credit):
+  // what of them has not arrived options.lost_transitions_grace later is counted lost, so that the credit
+  // survives samples lost at the tail of its stream (learner/actor_ledger.h). Returns the env steps newly
+  // counted lost. Any thread.
+  int64_t OnActorSentCount(uint32_t actor_id, uint64_t env_steps_sent, std::chrono::steady_clock::time_point now);
 
   // Counts a train episode (train.csv, epsilon, schedule, evaluation) or adds an eval episode to the
   // active round. Returns false if the report was rejected (another run, bad role or values) or, for
@@ -153,6 +169,15 @@ class LearnerEngine {
   // version is gone from rqf/params and the eval actors that held it died or joined later. Returns whether
   // it did. The shells call it from their main loops.
   bool ReissueStalledEvalRound(std::chrono::steady_clock::time_point now);
+
+  // An eval actor's heartbeat (rqf/status): the newest weights version it has received, `version`; eval
+  // actors keep their last 16 versions (actor/actor_worker.h). Evaluation rounds are pinned to the oldest of
+  // these over the eval actors heard in the last kEvalActorHeardWindow, if at most kEvalPinSlack versions were
+  // published after it (else, or when none is heard, the newest published version), not always to the newest
+  // published one: rqf/params keeps only the last sample, and a round
+  // pinned to a version an eval actor never received stalls until ReissueStalledEvalRound. eval.csv's
+  // weights_episode says which training episode the pinned version is of. Any thread.
+  void OnEvalActorVersion(uint32_t actor_id, uint64_t version, std::chrono::steady_clock::time_point now);
 
   // An operator's command (rqf-ctl, idl/command.idl), checked against the run (learner/operator_command.h) and
   // applied once per command id: a repeat gets the first reply again as kReplyDuplicate. Every command, rejected
@@ -178,15 +203,18 @@ class LearnerEngine {
   // Insert credit, per train actor a (rate-limited runs):
   //   env_steps_received(a) = env steps accepted from a's process (its ledger; 0 again when its sequence
   //                           numbers restart at 0; restored from the checkpoint after a resume)
-  //   env_steps_allowed(a)  = env_steps_received(a) + ceil(credit / n), credit = the rate limiter's insert
-  //                           credit (0 while training is frozen: final test pending, or the end reached),
-  //                           n = the announced train actors plus any other that has sent
+  //   env_steps_lost(a)     = env steps a sent that never arrived (learner/actor_ledger.h: a gap before a
+  //                           batch's env_steps_before, or a heartbeat's count that stayed ahead)
+  //   env_steps_allowed(a)  = env_steps_received(a) + env_steps_lost(a) + ceil(credit / n), credit = the rate
+  //                           limiter's insert credit (0 while training is frozen: final test pending, or the
+  //                           end reached), n = the announced train actors plus any other that has sent
   // The actor's rule: send a batch while its own count of env steps sent is below env_steps_allowed; count
   // from 0 at its start; when the control comes from a new learner (another writer id: a restart), set the
-  // own count to env_steps_received. That last step matters: a learner resumed from a checkpoint never saw
-  // what was sent after the checkpoint, so an actor that kept its count (or lowered it only to
-  // allowed - steps_per_batch) would hold the difference as phantom credit use, and with the rate limiter
-  // counting afresh (warm-up again) the run could stall one update short, for good (measured: issue 4).
+  // own count to env_steps_received + env_steps_lost. That last step matters: a learner resumed from a
+  // checkpoint never saw what was sent after the checkpoint, so an actor that kept its count (or lowered it
+  // only to allowed - steps_per_batch) would hold the difference as phantom credit use, and with the rate
+  // limiter counting afresh (warm-up again) the run could stall one update short, for good (measured: issue 4).
+  // Lost samples are the same phantom on the wire: hence env_steps_lost (issue 22).
   Control ControlState() const;
   LearnerStats Stats() const;
   bool done() const;
@@ -195,7 +223,9 @@ class LearnerEngine {
   // phase, once its final test is queued (training is frozen until the test is done), it also writes the
   // tested policy to <run_dir>/checkpoints/phase-<P>-final.binpb: the checkpoint message without sidecar or
   // replay, kept out of pruning, so that a finished run still holds its pre-malfunction policy (rqf-render
-  // --phase before, rqf-export).
+  // --phase before, rqf-export). Its prediction networks and weights_version are those of the version the test
+  // is pinned to (rewritten if the test is issued again with another version), however many updates ran
+  // since; its target networks, optimiser and other counters are as at writing.
   Status MaybeCheckpoint();
   // Writes a checkpoint into <run_dir>/checkpoints now (REQUIRES: run_dir set); returns its path.
   StatusOr<std::filesystem::path> WriteCheckpoint();
@@ -208,7 +238,8 @@ class LearnerEngine {
   // run id or config hash or has other shapes; kDataLoss if a file is corrupt. REQUIRES: nothing has been
   // ingested yet. Metrics rows written after the checkpoint are dropped.
   Status Restore(const std::filesystem::path& checkpoint_file);
-  // Restore from the newest checkpoint in <run_dir>/checkpoints; kNotFound if there is none.
+  // Restore from the newest whole checkpoint in <run_dir>/checkpoints (a damaged newer one is skipped with a
+  // warning naming it and why); kNotFound if there is none, kDataLoss if none is whole.
   Status RestoreLatest();
 
   Status FlushMetrics();
@@ -231,6 +262,17 @@ class LearnerEngine {
   // REQUIRES: mu_ held. Applies due schedule events (or queues the final test that must come first),
   // queues the end-of-training test, and activates the next eval round.
   void AdvanceLocked();
+  // Activates the next queued evaluation round pinned to EvalPinVersionLocked() (REQUIRES: mu_ held).
+  void ActivateEvalLocked();
+  // The version a new round is pinned to: see OnEvalActorVersion.
+  uint64_t EvalPinVersionLocked() const;
+  // Training episodes when `version` was published; -1 if not known (before a resume, or long ago).
+  int64_t WeightsEpisodeLocked(uint64_t version) const;
+  // If the active round is the end-of-phase test just pinned (or pinned again), keeps its weights for the
+  // phase policy file and marks it due.
+  void NotePhasePolicyLocked();
+  // SavePolicy with the prediction networks of `weights` (a published version), or the networks now if null.
+  Status SavePolicyOf(const std::filesystem::path& policy_file, const Params* weights);
   // REQUIRES: mu_ held.
   int64_t TotalUpdatesLocked() const { return updates_base_ + limiter_.updates(); }
   bool TrainingFrozenLocked() const;
@@ -252,6 +294,7 @@ class LearnerEngine {
   std::unique_ptr<ThreadPool> pool_;
   SampleValidator validator_;
   ReplayBuffer replay_;
+  EpisodeChains episode_chains_;  // links replayed steps to their episodes' previous ones (n-step returns)
   RateLimiter limiter_;
   const EpsilonSchedule epsilon_;
 
@@ -293,6 +336,23 @@ class LearnerEngine {
   int64_t weights_published_ = 0;
   int final_test_for_event_ = -1;  // the event whose end-of-phase test has been queued
   int phase_policy_due_ = -1;      // the phase whose final-test policy MaybeCheckpoint is to write, or -1
+  int policy_phase_queued_ = -1;   // the phase whose end-of-phase test was queued (its policy is kept)
+  uint64_t policy_round_ = 0;      // the round id whose pinned weights phase_policy_weights_ holds
+  uint64_t phase_policy_version_ = 0;
+  std::optional<Params> phase_policy_weights_;  // the tested version's weights; nullopt: the networks now
+  static constexpr size_t kVersionEpisodesKept = 4096;
+  static constexpr size_t kRecentWeightsKept = 8;  // with a run directory only (the phase policy)
+  static constexpr std::chrono::seconds kEvalActorHeardWindow{5};
+  // A version an eval actor reported is pinned only while at most this many were published after it (it then
+  // still holds it, and the phase policy's weights are among recent_weights_); else the newest published.
+  static constexpr uint64_t kEvalPinSlack = kRecentWeightsKept - 1;
+  std::map<uint64_t, int64_t> version_episodes_;  // published version -> training episodes then
+  std::map<uint64_t, Params> recent_weights_;     // the last kRecentWeightsKept published versions
+  struct HeldVersion {
+    uint64_t version = 0;
+    std::chrono::steady_clock::time_point heard;
+  };
+  std::map<uint32_t, HeldVersion> eval_actor_versions_;  // by eval actor id
   bool end_test_queued_ = false;
   bool end_test_done_ = false;
   std::map<std::string, int64_t> episodes_rejected_;

@@ -22,16 +22,20 @@
 
 #include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
+#include <fmt/core.h>
 
 #include "common/config/config_flags.h"
+#include "common/thread_pool.h"
 #include "common/config/config_hash.h"
 #include "common/config/config_loader.h"
+#include "common/atomic_file.h"
 #include "common/process/json_line.h"
 #include "common/process/logging.h"
 #include "common/process/stop_signal.h"
 #include "common/status.h"
 #include "common/transport/participant_flags.h"
 #include "common/transport/process_exit.h"
+#include "learner/another_run_check.h"
 #include "learner/learner_engine.h"
 #include "learner/learner_process.h"
 #include "learner/run_identity.h"
@@ -48,11 +52,14 @@ struct Flags {
   std::string run_dir;
   bool resume = false;
   std::string log_level = "info";
-  int update_threads = 1;
+  int update_threads = rqf::DefaultUpdateThreads();
   int stats_every_updates = 100;
   bool snapshot_replay = false;
   int control_period_ms = 50;
   int log_period_ms = 5000;
+  int lost_grace_ms = 5000;
+  int another_run_check_ms = 2000;
+  int64_t test_drop_every_nth_batch = 0;
 };
 
 void PrintFinalLine(const rqf::LearnerProcessSummary& s, uint64_t weights_hash) {
@@ -74,14 +81,14 @@ void PrintFinalLine(const rqf::LearnerProcessSummary& s, uint64_t weights_hash) 
       "\"eval_rounds_done\":%lld,\"final_tests_done\":%lld,\"batches_received\":%lld,"
       "\"episodes_received\":%lld,\"episodes_rejected_total\":%lld,\"rejected_total\":%lld,"
       "\"rejected_by_reason\":%s,\"episodes_rejected\":%s,\"heartbeats_received\":%lld,"
-      "\"weights_ack_timeouts\":%lld,\"first_batch_s\":%.3f,\"streaming_s\":%.3f,\"weights_hash\":\"%016llx\"}\n",
+      "\"weights_ack_timeouts\":%lld,\"env_steps_lost\":%lld,\"first_batch_s\":%.3f,\"streaming_s\":%.3f,\"weights_hash\":\"%016llx\"}\n",
       s.stats.done ? "true" : "false", s.stopped_by_request ? "true" : "false", (long long)s.stats.updates,
       (long long)s.stats.env_steps, (long long)s.stats.replay_size, (long long)s.stats.global_episodes,
       (unsigned long long)s.stats.weights_version, (long long)s.stats.weights_published,
       (long long)s.stats.eval_rounds_done, (long long)s.stats.final_tests_done, (long long)s.batches_received,
       (long long)s.episodes_received, (long long)s.episodes_rejected, (long long)s.stats.rejected_total,
       rejected.c_str(), episodes_rejected.c_str(), (long long)s.heartbeats_received,
-      (long long)s.weights_ack_timeouts, s.first_batch_s, s.streaming_s, (unsigned long long)weights_hash);
+      (long long)s.weights_ack_timeouts, (long long)s.stats.env_steps_lost, s.first_batch_s, s.streaming_s, (unsigned long long)weights_hash);
   std::fflush(stdout);
 }
 
@@ -99,6 +106,12 @@ rqf::Status RunLearner(const Flags& flags, const CLI::App& app) {
   const std::filesystem::path run_dir =
       flags.run_dir.empty() ? rqf::RunDirectory(config) : std::filesystem::path(flags.run_dir);
 
+  if (flags.resume && rqf::RunIsComplete(run_dir)) {
+    // Nothing to redo: the final checkpoint, the CSVs and the policies stay as the run left them.
+    spdlog::info("rqf-learner: the run in {} is complete ({}): nothing to resume", run_dir.string(),
+                 (run_dir / rqf::kRunCompleteFileName).string());
+    return rqf::Status::Ok();
+  }
   // The run id: new, or the resumed run's.
   std::string run_id;
   rqf::StatusOr<std::string> stored = rqf::ReadRunId(run_dir);
@@ -114,6 +127,27 @@ rqf::Status RunLearner(const Flags& flags, const CLI::App& app) {
     run_id = rqf::NewRunId(config.run().name());
   }
 
+  // The DDS options: the config's transport section, each flag given on the command line overriding it.
+  rqf::transport::ParticipantOptions dds =
+      rqf::ParticipantOptionsFromConfig(config.transport(), "rqf-learner");
+  rqf::transport::OverrideFromGivenFlags(app, flags.dds, &dds);
+  if (flags.resume) {
+    // Rejoin where the run was (flags may have chosen it, not the config), unless flags say otherwise now.
+    rqf::StatusOr<rqf::transport::ParticipantOptions> where = rqf::ReadRunEndpoint(run_dir);
+    if (where.ok()) {
+      if (app.count("--dds-domain") == 0) dds.domain_id = where->domain_id;
+      if (app.count("--dds-prefix") == 0 && !where->topic_prefix.empty()) dds.topic_prefix = where->topic_prefix;
+      if (app.count("--discovery-server") == 0 && !where->discovery_server.empty()) {
+        dds.discovery_server = where->discovery_server;
+      }
+    } else if (where.status().code() != rqf::StatusCode::kNotFound) {
+      return where.status();
+    }
+  }
+  // Before anything is written: a run refused here leaves no run directory behind.
+  RQF_RETURN_IF_ERROR(
+      rqf::RefuseIfAnotherRunIsLive(dds, run_id, std::chrono::milliseconds(flags.another_run_check_ms)));
+
   std::error_code error;
   std::filesystem::create_directories(run_dir, error);
   if (error)
@@ -127,11 +161,6 @@ rqf::Status RunLearner(const Flags& flags, const CLI::App& app) {
     RQF_RETURN_IF_ERROR(rqf::WriteRunId(run_dir, run_id));
   }
 
-  // The DDS options: the config's transport section, each flag given on the command line overriding it.
-  rqf::transport::ParticipantOptions dds =
-      rqf::ParticipantOptionsFromConfig(config.transport(), "rqf-learner");
-  rqf::transport::OverrideFromGivenFlags(app, flags.dds, &dds);
-
   rqf::LearnerEngineOptions engine_options;
   engine_options.run_id = run_id;
   engine_options.transport = "DDS domain " + std::to_string(dds.domain_id) + ", topic prefix '" + dds.topic_prefix + "'";
@@ -139,6 +168,7 @@ rqf::Status RunLearner(const Flags& flags, const CLI::App& app) {
   engine_options.update_threads = flags.update_threads;
   engine_options.stats_every_updates = flags.stats_every_updates;
   engine_options.snapshot_replay = flags.snapshot_replay;
+  engine_options.lost_transitions_grace = std::chrono::milliseconds(flags.lost_grace_ms);
   RQF_ASSIGN_OR_RETURN(std::unique_ptr<rqf::LearnerEngine> engine,
                        rqf::LearnerEngine::Create(config, engine_options));
   if (!flags.resume) {
@@ -156,6 +186,7 @@ rqf::Status RunLearner(const Flags& flags, const CLI::App& app) {
   rqf::LearnerProcessOptions process_options;
   process_options.control_period = std::chrono::milliseconds(flags.control_period_ms);
   process_options.log_period = std::chrono::milliseconds(flags.log_period_ms);
+  process_options.test_drop_every_nth_batch = flags.test_drop_every_nth_batch;
   RQF_ASSIGN_OR_RETURN(std::unique_ptr<rqf::LearnerProcess> process,
                        rqf::LearnerProcess::Create(engine.get(), dds, process_options));
   // For rqf-ctl --run-dir: the domain and prefix may have come from flags, not from config.textproto.
@@ -177,6 +208,15 @@ rqf::Status RunLearner(const Flags& flags, const CLI::App& app) {
   });
   rqf::Status status = process->Run();
   PrintFinalLine(process->Summary(), rqf::WeightsHash(engine->CurrentWeights()));
+  if (status.ok() && engine->done()) {
+    const rqf::LearnerStats stats = engine->Stats();
+    RQF_RETURN_IF_ERROR(rqf::WriteFileAtomically(
+        run_dir / rqf::kRunCompleteFileName,
+        fmt::format("{{\"run_id\":\"{}\",\"global_episodes\":{},\"updates\":{},\"env_steps\":{},"
+                    "\"weights_version\":{}}}\n",
+                    rqf::JsonEscape(run_id), stats.global_episodes, stats.updates, stats.env_steps,
+                    stats.weights_version)));
+  }
   return status;
 }
 
@@ -197,7 +237,7 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}))
       ->capture_default_str();
   app.add_option("--update-threads", flags.update_threads,
-                 "Threads of the update (the agents run in parallel)")
+                 "Threads of the update, the agents in parallel (default: this machine's hardware threads)")
       ->check(CLI::Range(1, 64))
       ->capture_default_str();
   app.add_option("--stats-every-updates", flags.stats_every_updates,
@@ -213,6 +253,20 @@ int main(int argc, char** argv) {
   app.add_option("--log-period-ms", flags.log_period_ms, "A progress log line this often")
       ->check(CLI::Range(100, 3600000))
       ->capture_default_str();
+  app.add_option("--lost-transitions-grace-ms", flags.lost_grace_ms,
+                 "Env steps an actor's heartbeat says it sent count as lost (spent insert credit) when they have "
+                 "not arrived this long after")
+      ->check(CLI::Range(100, 3600000))
+      ->capture_default_str();
+  app.add_option("--another-run-check-ms", flags.another_run_check_ms,
+                 "At start, listen this long for a live learner of another run on the same DDS domain and topic "
+                 "prefix, and refuse to start (exit 2) if there is one (0 = no check)")
+      ->check(CLI::Range(0, 60000))
+      ->capture_default_str();
+  app.add_option("--test-drop-every-nth-batch", flags.test_drop_every_nth_batch,
+                 "Testing: drop every n-th transition batch taken from DDS, as if lost on the wire (0 = none)")
+      ->check(CLI::Range(int64_t(0), int64_t(1000000)))
+      ->group("Testing");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -2,6 +2,8 @@
 
 #include <string>
 
+#include <spdlog/spdlog.h>
+
 #include "common/atomic_file.h"
 
 namespace rqf {
@@ -13,9 +15,15 @@ std::vector<std::string> TrainColumns() {
           "policy_version", "malfunction", "phase"};
 }
 
-std::vector<std::string> EvalColumns() {
-  return {"round",  "global_episode",  "version",     "episodes",   "mean_return", "ci95",
-          "stddev", "stable_fraction", "mean_length", "final_test", "phase"};
+// global_episode: the training episode the round fell due at (where Fig. 2 plots it); weights_episode: the
+// training episodes when its pinned weights version was published (the episode the measured policy is of;
+// later than global_episode for a round issued again with newer weights, -1 if unknown). weights_episode
+// came last and later: a run started before it keeps its eval.csv without it.
+std::vector<std::string> EvalColumns(bool with_weights_episode = true) {
+  std::vector<std::string> columns{"round",  "global_episode",  "version",     "episodes",   "mean_return", "ci95",
+                                   "stddev", "stable_fraction", "mean_length", "final_test", "phase"};
+  if (with_weights_episode) columns.push_back("weights_episode");
+  return columns;
 }
 
 std::vector<std::string> LearnerColumns(int num_agents, const std::vector<std::string>& reasons) {
@@ -42,10 +50,22 @@ StatusOr<LearnerMetrics> LearnerMetrics::Open(const std::filesystem::path& run_d
   std::filesystem::create_directories(run_dir / "trajectories", ec);
   if (ec) return IoError("cannot create " + (run_dir / "trajectories").string() + ": " + ec.message());
   RQF_ASSIGN_OR_RETURN(CsvWriter train, CsvWriter::Open(run_dir / "train.csv", TrainColumns()));
-  RQF_ASSIGN_OR_RETURN(CsvWriter eval, CsvWriter::Open(run_dir / "eval.csv", EvalColumns()));
+  auto eval = CsvWriter::Open(run_dir / "eval.csv", EvalColumns());
+  bool eval_weights_episode = true;
+  if (!eval.ok()) {
+    // A resumed run whose eval.csv was begun without the column: it goes on without it.
+    auto old = CsvWriter::Open(run_dir / "eval.csv", EvalColumns(/*with_weights_episode=*/false));
+    if (!old.ok()) return eval.status();
+    spdlog::warn("{}: begun without the weights_episode column; its rows go on without it",
+                 (run_dir / "eval.csv").string());
+    eval = std::move(old);
+    eval_weights_episode = false;
+  }
   RQF_ASSIGN_OR_RETURN(CsvWriter learner,
                        CsvWriter::Open(run_dir / "learner.csv", LearnerColumns(num_agents, reject_reasons)));
-  return LearnerMetrics(run_dir, std::move(train), std::move(eval), std::move(learner), reject_reasons);
+  LearnerMetrics metrics(run_dir, std::move(train), std::move(eval).value(), std::move(learner), reject_reasons);
+  metrics.eval_weights_episode_ = eval_weights_episode;
+  return metrics;
 }
 
 Status LearnerMetrics::AppendTrain(const TrainEpisodeRow& row) {
@@ -64,11 +84,12 @@ Status LearnerMetrics::AppendTrain(const TrainEpisodeRow& row) {
 
 Status LearnerMetrics::AppendEval(const EvalRoundResult& result) {
   const EvalRoundRequest& r = result.request;
-  RQF_RETURN_IF_ERROR(
-      eval_.AppendRow({Int(int64_t(r.round_id)), Int(r.global_episode), Int(int64_t(r.pinned_version)),
-                       Int(result.episodes), CsvNumber(result.mean_return), CsvNumber(result.ci95),
-                       CsvNumber(result.stddev), CsvNumber(result.stable_fraction),
-                       CsvNumber(result.mean_length), r.final_test ? "1" : "0", Int(r.phase)}));
+  std::vector<std::string> row{Int(int64_t(r.round_id)),  Int(r.global_episode),        Int(int64_t(r.pinned_version)),
+                               Int(result.episodes),        CsvNumber(result.mean_return), CsvNumber(result.ci95),
+                               CsvNumber(result.stddev),    CsvNumber(result.stable_fraction),
+                               CsvNumber(result.mean_length), r.final_test ? "1" : "0",    Int(r.phase)};
+  if (eval_weights_episode_) row.push_back(Int(r.weights_episode));
+  RQF_RETURN_IF_ERROR(eval_.AppendRow(row));
   RQF_RETURN_IF_ERROR(eval_.Flush());
   if (result.trajectories.empty()) return Status::Ok();
   std::string text = "episode,step,x,y\n";

@@ -125,6 +125,7 @@ class LearnerMetrics {
   std::optional<CsvWriter> events_;
   std::vector<std::string> reject_reasons_;
   std::chrono::milliseconds flush_interval_{1000};
+  bool eval_weights_episode_ = true;  // eval.csv has the weights_episode column (not in a run begun before it)
   std::chrono::steady_clock::time_point last_train_flush_ = std::chrono::steady_clock::now();
 };
 

@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -108,6 +109,11 @@ void LearnerProcess::TransitionsLoop() {
     if (ReaderDone(empty, &drain_deadline)) return;
     if (empty) continue;
     for (const TransitionBatch& batch : batches) {
+      const int64_t taken = taken_batches_++;
+      if (options_.test_drop_every_nth_batch > 0 &&
+          taken % options_.test_drop_every_nth_batch == options_.test_drop_every_nth_batch - 1) {
+        continue;  // the test hook: as if lost on the wire
+      }
       // Rejections are counted and logged (throttled) by the engine.
       (void)engine_->Ingest(batch);
       if (batches_received_.fetch_add(1) == 0) first_batch_ = Clock::now();
@@ -145,6 +151,8 @@ void LearnerProcess::StatusLoop() {
       if (h.run_id != engine_->run_id()) continue;  // another run's process on the same topics
       if (h.process_kind == uint8_t(ProcessKind::kLearner)) continue;  // our own heartbeat
       heartbeats_received_.fetch_add(1);
+      if (h.process_kind == uint8_t(ProcessKind::kTrainActor)) (void)engine_->OnActorSentCount(h.id, h.env_steps_sent, now);
+      if (h.process_kind == uint8_t(ProcessKind::kEvalActor)) engine_->OnEvalActorVersion(h.id, h.last_version_seen, now);
       std::lock_guard<std::mutex> lock(peers_mu_);
       auto [it, inserted] = peers_.try_emplace({h.process_kind, h.id});
       if (inserted) {
@@ -258,6 +266,8 @@ void LearnerProcess::PublishHeartbeat(ProcessState state) {
   h.env_steps_per_s = h.samples_per_s;  // the learner's env steps are those it inserts
   h.last_version_seen = stats.weights_version;
   h.timestamp_ns = RealtimeNowNs();
+  // An operator's pause holds the run: a launcher that sees no progress then knows why.
+  if (state == ProcessState::kRunning && stats.operator_paused) h.state = uint8_t(ProcessState::kPaused);
   heartbeat_env_steps_ = stats.env_steps;
   last_heartbeat_ = now;
   (void)status_writer_->Write(h);  // best effort
@@ -266,9 +276,13 @@ void LearnerProcess::PublishHeartbeat(ProcessState state) {
 void LearnerProcess::LogProgress(const char* what) {
   const LearnerStats stats = engine_->Stats();
   const auto now = Clock::now();
-  const double dt = Seconds(now - last_log_);
-  const double updates_per_s = dt > 0 ? double(stats.updates - log_updates_) / dt : 0.0;
-  const double steps_per_s = dt > 0 ? double(stats.env_steps - log_env_steps_) / dt : 0.0;
+  // Rates over the last log period; the final line's over the whole of this process's run (what rqf-launch's
+  // last progress line shows too, over the launch's time), and say which.
+  const bool final = std::string_view(what) == "final";
+  const double dt = Seconds(now - (final ? started_ : last_log_));
+  const double updates_per_s = dt > 0 ? double(stats.updates - (final ? started_updates_ : log_updates_)) / dt : 0.0;
+  const double steps_per_s = dt > 0 ? double(stats.env_steps - (final ? started_env_steps_ : log_env_steps_)) / dt : 0.0;
+  const std::string per = final ? fmt::format("/s over {:.1f} s", dt) : "/s";
   int live_actors = 0;
   {
     std::lock_guard<std::mutex> lock(peers_mu_);
@@ -285,14 +299,22 @@ void LearnerProcess::LogProgress(const char* what) {
     rejects += reason + " " + std::to_string(count);
   }
   if (!rejects.empty()) rejects += ")";
+  std::string lost;
+  if (stats.env_steps_lost > 0) {
+    lost = fmt::format(", lost env steps {} (", stats.env_steps_lost);
+    for (const auto& [id, count] : stats.env_steps_lost_by_actor) {
+      lost += fmt::format("{}actor {} {}", lost.back() == '(' ? "" : ", ", id, count);
+    }
+    lost += ")";
+  }
   spdlog::info(
-      "learner: {}: {} updates ({:.1f}/s), {} env steps ({:.0f}/s), replay {}, episodes {}/{}, phase {}, "
-      "epsilon {:.3f}, weights v{}, eval rounds {}, rejected batches {}{}, rejected episodes {}, live actors "
-      "{}",
-      what, stats.updates, updates_per_s, stats.env_steps, steps_per_s, stats.replay_size,
+      "learner: {}: {} updates ({:.1f}{}), {} env steps ({:.0f}{}), replay {}, episodes {}/{}, phase {}, "
+      "epsilon {:.3f}, weights v{}, eval rounds {} + {} final tests (eval.csv rows), rejected batches {}{}{}, "
+      "rejected episodes {}, live actors {}",
+      what, stats.updates, updates_per_s, per, stats.env_steps, steps_per_s, per, stats.replay_size,
       stats.global_episodes, engine_->config().total_training_episodes(), stats.phase, stats.epsilon,
-      stats.weights_version, stats.eval_rounds_done, stats.rejected_total, rejects, episodes_rejected_.load(),
-      live_actors);
+      stats.weights_version, stats.eval_rounds_done, stats.final_tests_done, stats.rejected_total, rejects, lost,
+      episodes_rejected_.load(), live_actors);
   log_updates_ = stats.updates;
   log_env_steps_ = stats.env_steps;
   last_log_ = now;
@@ -303,8 +325,8 @@ Status LearnerProcess::Run() {
   started_ = start;
   last_heartbeat_ = last_log_ = start;
   const LearnerStats initial = engine_->Stats();
-  log_updates_ = initial.updates;
-  log_env_steps_ = heartbeat_env_steps_ = initial.env_steps;
+  log_updates_ = started_updates_ = initial.updates;
+  log_env_steps_ = heartbeat_env_steps_ = started_env_steps_ = initial.env_steps;
   heartbeat_updates_ = initial.updates;
   PublishHeartbeat(ProcessState::kStarting);
   readers_stop_.store(false);

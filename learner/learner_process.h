@@ -3,7 +3,8 @@
 //
 //   rqf/transitions --(reader thread)--> LearnerEngine::Ingest
 //   rqf/episodes    --(reader thread)--> LearnerEngine::OnEpisode
-//   rqf/status      --(reader thread)--> actors seen (for the log)
+//   rqf/status      --(reader thread)--> actors seen (for the log); train actors' counts of env steps sent
+//                   --> LearnerEngine::OnActorSentCount (lost samples spend their credit)
 //   rqf/command     --(main loop)--> LearnerEngine::ApplyCommand --> rqf/command_reply (rqf-ctl; a stop command
 //                   ends the run as RequestStop does)
 //   main loop: RunPendingUpdates; MaybeWeights -> rqf/params (one in flight at a time: the next is taken
@@ -53,6 +54,9 @@ struct LearnerProcessOptions {
   int64_t max_updates_per_iteration = 16;
   // Transition batches taken per Take().
   int max_batches_per_take = 64;
+  // Test hook (rqf-learner --test-drop-every-nth-batch): every n-th transition batch taken from DDS is dropped
+  // unseen, as a sample lost on the wire would be; 0 = none. The run must complete all the same.
+  int64_t test_drop_every_nth_batch = 0;
 };
 
 // What the process did, for the final log line and for tests.
@@ -130,6 +134,7 @@ class LearnerProcess {
   std::atomic<bool> readers_stop_{false};
   std::thread transitions_thread_, episodes_thread_, status_thread_;
 
+  int64_t taken_batches_ = 0;  // the transitions thread's, for the test hook
   std::atomic<int64_t> batches_received_{0}, episodes_received_{0}, episodes_rejected_{0},
       heartbeats_received_{0};
   int64_t weights_ack_timeouts_ = 0;
@@ -148,6 +153,7 @@ class LearnerProcess {
   std::chrono::steady_clock::time_point control_sent_at_;
   std::chrono::steady_clock::time_point last_heartbeat_, last_log_;
   int64_t log_updates_ = 0, log_env_steps_ = 0, heartbeat_env_steps_ = 0, heartbeat_updates_ = 0;
+  int64_t started_updates_ = 0, started_env_steps_ = 0;  // at Run's start (the final log line's rates)
 
   // Processes of this run heard on rqf/status: (process kind, id) -> (pid, when last heard), for the
   // join / restart log lines and the count of live actors.

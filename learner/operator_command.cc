@@ -201,13 +201,13 @@ StatusOr<OperatorRequest> ParseOperatorCommand(const OperatorCommand& command, s
   return InvalidArgumentError("command kind " + std::to_string(command.kind()) + " is unknown");
 }
 
-const CommandReply* CommandLedger::Find(const std::string& command_id) const {
+const CommandLedger::Entry* CommandLedger::Find(const std::string& command_id) const {
   auto it = replies_.find(command_id);
   return it == replies_.end() ? nullptr : &it->second;
 }
 
-void CommandLedger::Remember(const CommandReply& reply) {
-  if (!replies_.emplace(reply.command_id(), reply).second) return;
+void CommandLedger::Remember(const CommandReply& reply, const std::string& request) {
+  if (!replies_.emplace(reply.command_id(), Entry{reply, request}).second) return;
   order_.push_back(reply.command_id());
   while (order_.size() > capacity_) {
     replies_.erase(order_.front());

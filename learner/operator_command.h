@@ -53,13 +53,18 @@ class CommandLedger {
  public:
   explicit CommandLedger(size_t capacity = 1024) : capacity_(capacity) {}
 
-  // The first reply to `command_id`, if it was seen.
-  const CommandReply* Find(const std::string& command_id) const;
-  void Remember(const CommandReply& reply);
+  struct Entry {
+    CommandReply reply;   // the first reply to the command id
+    std::string request;  // OperatorRequest::Describe() of the command it answered
+  };
+
+  // The first reply to `command_id` and the request it answered, if it was seen.
+  const Entry* Find(const std::string& command_id) const;
+  void Remember(const CommandReply& reply, const std::string& request);
 
  private:
   size_t capacity_;
-  std::map<std::string, CommandReply> replies_;
+  std::map<std::string, Entry> replies_;
   std::deque<std::string> order_;  // oldest first
 };
 

@@ -19,10 +19,11 @@ ReplayBuffer::ReplayBuffer(int64_t capacity, const ReplayShape& shape) : capacit
   }
   rewards_.resize(capacity);
   terminals_.resize(capacity);
+  successors_.assign(size_t(capacity), -1);
 }
 
-void ReplayBuffer::Insert(const MatrixRef<float>& observations, const MatrixRef<float>& actions, float reward,
-                          bool terminal, const MatrixRef<float>& next_observations) {
+int64_t ReplayBuffer::Insert(const MatrixRef<float>& observations, const MatrixRef<float>& actions, float reward,
+                             bool terminal, const MatrixRef<float>& next_observations, int64_t predecessor) {
   if (observations.rows() != shape_.observation_dim || observations.cols() != shape_.num_agents ||
       next_observations.rows() != shape_.observation_dim || next_observations.cols() != shape_.num_agents ||
       actions.rows() != shape_.action_dim || actions.cols() != shape_.num_agents) {
@@ -38,10 +39,25 @@ void ReplayBuffer::Insert(const MatrixRef<float>& observations, const MatrixRef<
   }
   rewards_[i] = reward;
   terminals_[i] = terminal ? 1.0f : 0.0f;
-  ++inserted_;
+  successors_[size_t(i)] = -1;
+  const int64_t index = inserted_++;
+  // The predecessor's slot may have just been overwritten by this very insert (capacity 1).
+  if (StoredLocked(predecessor) && predecessor != index) successors_[size_t(predecessor % capacity_)] = index;
+  return index;
 }
 
-void ReplayBuffer::Sample(int batch_size, Rng& rng, JointBatch<float>* batch) const {
+bool ReplayBuffer::Continues(int64_t index, const MatrixRef<float>& observations) const {
+  std::lock_guard<std::mutex> lock(mu_);
+  if (!StoredLocked(index)) return false;
+  const int64_t i = index % capacity_;
+  if (terminals_[i] != 0.0f) return false;
+  for (int j = 0; j < shape_.num_agents; ++j) {
+    if (next_observations_[j].col(i) != observations.col(j)) return false;
+  }
+  return true;
+}
+
+void ReplayBuffer::Sample(int batch_size, Rng& rng, JointBatch<float>* batch, const NStepReturns& returns) const {
   std::lock_guard<std::mutex> lock(mu_);
   const int64_t n = std::min(inserted_, capacity_);
   if (n == 0) {
@@ -52,15 +68,32 @@ void ReplayBuffer::Sample(int batch_size, Rng& rng, JointBatch<float>* batch) co
       batch->observations[0].rows() != shape_.observation_dim) {
     batch->Resize(shape_.num_agents, shape_.observation_dim, shape_.action_dim, batch_size);
   }
+  if (returns.n > 1) {
+    batch->bootstrap_discounts.resize(batch_size);
+  } else {
+    batch->bootstrap_discounts.resize(0);
+  }
   for (int b = 0; b < batch_size; ++b) {
     const int64_t i = static_cast<int64_t>(rng.UniformInt(static_cast<uint64_t>(n)));
     for (int j = 0; j < shape_.num_agents; ++j) {
       batch->observations[j].col(b) = observations_[j].col(i);
       batch->actions[j].col(b) = actions_[j].col(i);
-      batch->next_observations[j].col(b) = next_observations_[j].col(i);
     }
-    batch->rewards[b] = rewards_[i];
-    batch->terminals[b] = terminals_[i];
+    // The return from slot i along its episode: `last` is the slot of its m-th step.
+    int64_t last = i;
+    double reward = rewards_[i];
+    double discount = returns.gamma;  // gamma^m
+    for (int m = 1; m < returns.n && terminals_[last] == 0.0f; ++m) {
+      const int64_t next = successors_[size_t(last)];
+      if (!StoredLocked(next)) break;
+      last = next % capacity_;
+      reward += discount * rewards_[last];
+      discount *= returns.gamma;
+    }
+    for (int j = 0; j < shape_.num_agents; ++j) batch->next_observations[j].col(b) = next_observations_[j].col(last);
+    batch->rewards[b] = float(reward);
+    batch->terminals[b] = terminals_[last];
+    if (returns.n > 1) batch->bootstrap_discounts[b] = float(discount);
   }
 }
 

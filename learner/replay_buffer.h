@@ -7,6 +7,12 @@
 // plus rewards and terminal flags; no per-transition heap objects. Once full, the oldest transition is
 // overwritten.
 //
+// n-step returns are composed at sampling time from one-step transitions: each stored transition may name
+// its successor in the same episode (the next step of the same environment), and Sample follows up to n - 1
+// successors, so that the replay keeps one-step data whatever n is. A chain stops at a terminal step, at a
+// step without a successor (an episode's time-limit end, a step whose successor has not arrived yet) and at a
+// successor already overwritten.
+//
 // Thread safety: Insert and Sample may be called concurrently (one mutex).
 #pragma once
 
@@ -19,6 +25,12 @@
 #include "common/learning/td_update.h"
 
 namespace rqf {
+
+// How Sample composes returns. n = 1: one-step transitions, the batch's bootstrap_discounts stay empty.
+struct NStepReturns {
+  int n = 1;           // >= 1
+  double gamma = 0.99;  // the discount inside the return and of its bootstrap value (gamma^m)
+};
 
 struct ReplayShape {
   int num_agents = 4;
@@ -34,13 +46,22 @@ class ReplayBuffer {
   // One joint transition. observations and next_observations: (obs_dim x num_agents), one column per
   // agent; actions: (action_dim x num_agents). terminal: the step ended in a terminal state (a flip),
   // not at the time limit. The caller has validated shapes and values (the learner rejects and counts
-  // bad samples before they get here).
-  void Insert(const MatrixRef<float>& observations, const MatrixRef<float>& actions, float reward, bool terminal,
-              const MatrixRef<float>& next_observations);
+  // bad samples before they get here). `predecessor`: the all-time index of the previous step of the same
+  // episode, or -1 (its successor becomes this transition while it is still stored).
+  // Returns the all-time index of this transition.
+  int64_t Insert(const MatrixRef<float>& observations, const MatrixRef<float>& actions, float reward, bool terminal,
+                 const MatrixRef<float>& next_observations, int64_t predecessor = -1);
 
-  // Fills `batch` with batch_size transitions drawn uniformly, with replacement, from those stored.
+  // True iff the transition of all-time index `index` is still stored, is not terminal, and its next
+  // observations equal `observations` (obs_dim x num_agents) bit for bit: a step that starts there continues
+  // its episode.
+  bool Continues(int64_t index, const MatrixRef<float>& observations) const;
+
+  // Fills `batch` with batch_size transitions drawn uniformly, with replacement, from those stored; with
+  // returns.n > 1, each as the m-step return (m <= n) that starts there: reward sum_{k<m} gamma^k r_{t+k},
+  // terminal and next observations of step t+m-1, bootstrap discount gamma^m.
   // REQUIRES: size() > 0.
-  void Sample(int batch_size, Rng& rng, JointBatch<float>* batch) const;
+  void Sample(int batch_size, Rng& rng, JointBatch<float>* batch, const NStepReturns& returns = {}) const;
 
   int64_t capacity() const { return capacity_; }
   int64_t size() const;
@@ -60,7 +81,12 @@ class ReplayBuffer {
   std::vector<Matrix<float>> next_observations_;  // per agent (obs_dim x capacity)     guarded by mu_
   Vector<float> rewards_;                         // (capacity)                          guarded by mu_
   Vector<float> terminals_;                       // (capacity), 1 or 0                  guarded by mu_
+  std::vector<int64_t> successors_;               // (capacity) all-time index of the next step, or -1
+                                                  //                                     guarded by mu_
   int64_t inserted_ = 0;                          // guarded by mu_
+
+  // Whether all-time index `index` is still stored. REQUIRES: mu_ held.
+  bool StoredLocked(int64_t index) const { return index >= 0 && index < inserted_ && index >= inserted_ - capacity_; }
 };
 
 }  // namespace rqf

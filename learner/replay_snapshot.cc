@@ -12,7 +12,8 @@ namespace rqf {
 namespace {
 
 constexpr char kMagic[8] = {'R', 'Q', 'F', 'R', 'E', 'P', 'L', '1'};
-constexpr uint32_t kFormatVersion = 1;
+// 1: without successors (read as one-step data); 2: with them.
+constexpr uint32_t kFormatVersion = 2;
 
 // FNV-1a 64, fed in pieces.
 class Fnv1a {
@@ -64,6 +65,7 @@ Status ReplaySnapshot::Write(const ReplayBuffer& replay, const std::filesystem::
   }
   RQF_RETURN_IF_ERROR(append(replay.rewards_.data(), sizeof(float) * n));
   RQF_RETURN_IF_ERROR(append(replay.terminals_.data(), sizeof(float) * n));
+  RQF_RETURN_IF_ERROR(append(replay.successors_.data(), sizeof(int64_t) * n));
   const uint64_t hash = checksum.hash();
   RQF_RETURN_IF_ERROR(writer.Append(std::string_view(reinterpret_cast<const char*>(&hash), sizeof(hash))));
   return writer.Commit();
@@ -83,7 +85,7 @@ Status ReplaySnapshot::Read(const std::filesystem::path& path, ReplayBuffer* rep
   if (!read(&header, sizeof(header)) || std::memcmp(header.magic, kMagic, sizeof(kMagic)) != 0) {
     return DataLossError(path.string() + " is not a replay snapshot");
   }
-  if (header.version != kFormatVersion) {
+  if (header.version != kFormatVersion && header.version != 1) {
     return DataLossError(path.string() + ": unknown replay snapshot version " +
                          std::to_string(header.version));
   }
@@ -114,6 +116,8 @@ Status ReplaySnapshot::Read(const std::filesystem::path& path, ReplayBuffer* rep
                read(next_obs.back().data(), sizeof(float) * n * shape.observation_dim);
   }
   complete = complete && read(rewards.data(), sizeof(float) * n) && read(terminals.data(), sizeof(float) * n);
+  std::vector<int64_t> successors(size_t(header.capacity), -1);
+  if (header.version >= 2) complete = complete && read(successors.data(), sizeof(int64_t) * n);
   const uint64_t computed = checksum.hash();
   uint64_t stored = 0;
   in.read(reinterpret_cast<char*>(&stored), sizeof(stored));
@@ -126,6 +130,7 @@ Status ReplaySnapshot::Read(const std::filesystem::path& path, ReplayBuffer* rep
   replay->next_observations_ = std::move(next_obs);
   replay->rewards_ = std::move(rewards);
   replay->terminals_ = std::move(terminals);
+  replay->successors_ = std::move(successors);
   replay->inserted_ = header.inserted;
   return Status::Ok();
 }

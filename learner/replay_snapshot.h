@@ -2,10 +2,12 @@
 // continues with the same replay (and, in lockstep mode, with bit-identical updates). Optional: at the
 // paper's 500k capacity a snapshot is ~0.7 GB (checkpoint.proto leaves replay out for that reason).
 //
-// Layout (little-endian, this project's own): "RQFREPL1", uint32 format version (1), int32 num_agents,
+// Layout (little-endian, this project's own): "RQFREPL1", uint32 format version (2), int32 num_agents,
 // obs_dim, action_dim, int64 capacity, int64 inserted, then for each agent the first
 // n = min(inserted, capacity) columns of its observations, actions and next observations (float32,
-// column-major), then n rewards and n terminal flags (float32), then the FNV-1a 64 of all preceding bytes.
+// column-major), then n rewards and n terminal flags (float32), then n successors (int64, the all-time index
+// of the next step of the episode or -1; absent in version 1, read as -1), then the FNV-1a 64 of all
+// preceding bytes.
 // Written atomically (AtomicFileWriter); the buffer is locked while it is written.
 #pragma once
 

@@ -17,6 +17,16 @@ inline constexpr std::string_view kRunIdFileName = "run_id";
 // A new id "<run_name>-<UTC yyyymmddThhmmss>-<8 hex digits of randomness>", unique across restarts.
 std::string NewRunId(std::string_view run_name);
 
+// File name of the mark a learner leaves in its run directory when the run is complete (every training episode and
+// the final tests done): one JSON line with the run id and its counters. `--resume` of a complete run does nothing.
+inline constexpr std::string_view kRunCompleteFileName = "complete.json";
+
+// Whether the run in `run_dir` is complete (its learner left the mark).
+inline bool RunIsComplete(const std::filesystem::path& run_dir) {
+  std::error_code ec;
+  return std::filesystem::is_regular_file(run_dir / kRunCompleteFileName, ec);
+}
+
 // The id stored in `run_dir`; kNotFound if there is none, kDataLoss if the file is empty or malformed.
 StatusOr<std::string> ReadRunId(const std::filesystem::path& run_dir);
 

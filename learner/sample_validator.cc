@@ -95,6 +95,8 @@ std::optional<RejectReason> SampleValidator::Check(const TransitionBatch& batch)
   }
   const uint64_t sequence = batch.sequence_number();
   bool restarted = false;
+  uint64_t batches_gap = 0;
+  int64_t steps_lost = 0, actor_steps_lost = 0;
   {
     std::lock_guard<std::mutex> lock(mu_);
     auto [it, is_new] = actors_.try_emplace(batch.actor_id());
@@ -103,15 +105,15 @@ std::optional<RejectReason> SampleValidator::Check(const TransitionBatch& batch)
       detail = "sequence " + std::to_string(sequence) + ", expected " + std::to_string(ledger.next_sequence);
     } else {
       if (!is_new && sequence < ledger.next_sequence) {  // sequence 0 again: a new actor process
-        ++ledger.restarts;
-        ledger.env_steps_received = 0;
+        ledger.OnRestart();
         restarted = true;
       } else if (!is_new && sequence > ledger.next_sequence) {
-        ledger.batches_lost += int64_t(sequence - ledger.next_sequence);
+        batches_gap = sequence - ledger.next_sequence;
+        ledger.batches_lost += int64_t(batches_gap);
       }
       ledger.next_sequence = sequence + 1;
-      ledger.env_steps_received += batch.num_steps();
-      ++ledger.batches_accepted;
+      steps_lost = ledger.OnBatch(batch.env_steps_before(), batch.num_steps());
+      actor_steps_lost = ledger.env_steps_lost;
     }
   }
   if (!detail.empty()) {
@@ -120,7 +122,46 @@ std::optional<RejectReason> SampleValidator::Check(const TransitionBatch& batch)
   }
   if (restarted)
     spdlog::info("learner: actor {} restarted (its sequence numbers begin again at 0)", batch.actor_id());
+  if (batches_gap > 0 || steps_lost > 0) {
+    int64_t suppressed = 0;
+    if (log_throttle_.ShouldLog("lost_batches", &suppressed)) {
+      spdlog::warn("learner: actor {}: {} batches ({} env steps) before sequence {} were lost on the way; the insert "
+                   "credit counts them as lost ({} env steps lost from this actor so far; {} more such reports since "
+                   "the last)",
+                   batch.actor_id(), batches_gap, steps_lost, sequence, actor_steps_lost, suppressed);
+    }
+  }
   return std::nullopt;
+}
+
+int64_t SampleValidator::OnActorSentCount(uint32_t actor_id, uint64_t env_steps_sent,
+                                          ActorLedger::Clock::time_point now, ActorLedger::Clock::duration grace) {
+  int64_t lost = 0, actor_lost = 0, received = 0;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    auto it = actors_.find(actor_id);
+    if (it == actors_.end()) {
+      if (env_steps_sent == 0) return 0;
+      it = actors_.try_emplace(actor_id).first;  // an actor all of whose batches were lost has a ledger too
+    }
+    ActorLedger& ledger = it->second;
+    lost = ledger.OnSentCount(env_steps_sent, now, grace);
+    actor_lost = ledger.env_steps_lost;
+    received = ledger.env_steps_received;
+  }
+  if (lost > 0) {
+    spdlog::warn("learner: actor {} has sent {} env steps (its heartbeat), this learner received {}: {} env steps "
+                 "sent more than {:.1f} s ago never arrived and count as lost ({} lost from this actor so far)",
+                 actor_id, env_steps_sent, received, lost, std::chrono::duration<double>(grace).count(), actor_lost);
+  }
+  return lost;
+}
+
+int64_t SampleValidator::env_steps_lost() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  int64_t lost = 0;
+  for (const auto& [id, ledger] : actors_) lost += ledger.env_steps_lost;
+  return lost;
 }
 
 void SampleValidator::Reject(RejectReason reason, const TransitionBatch& batch, const std::string& detail) {

@@ -7,7 +7,8 @@
 //   - the first batch seen from an actor is accepted whatever its number (a learner resumed from a
 //     checkpoint meets actors in mid-run);
 //   - a number below the next expected one is a duplicate or out of order: rejected;
-//   - a number above it means batches were lost: accepted, and the gap is counted;
+//   - a number above it means batches were lost: accepted, and the gap is counted, in batches and (from the
+//     batch's env_steps_before) in env steps, so that the insert credit survives it (learner/actor_ledger.h);
 //   - 0 from a known actor means the actor process restarted: accepted, counted, and the actor's
 //     env-step count starts again from 0 (it counts what this actor process has sent).
 // Reverb-style contract: a rejection is the caller's data problem, a returned value; never a crash.
@@ -26,6 +27,7 @@
 
 #include "idl/episode_report.h"
 #include "idl/transition_batch.h"
+#include "learner/actor_ledger.h"
 #include "learner/log_throttle.h"
 #include "learner/replay_buffer.h"
 
@@ -58,15 +60,6 @@ struct SampleExpectations {
   std::string transport;
 };
 
-// What the learner knows of one actor process's stream.
-struct ActorLedger {
-  uint64_t next_sequence = 0;      // the sequence number expected next
-  int64_t env_steps_received = 0;  // accepted env steps of this actor process (since its last restart)
-  int64_t batches_accepted = 0;
-  int64_t batches_lost = 0;  // sum of the gaps in sequence numbers
-  int64_t restarts = 0;      // times its sequence began again at 0
-};
-
 class SampleValidator {
  public:
   explicit SampleValidator(SampleExpectations expectations);
@@ -83,6 +76,13 @@ class SampleValidator {
   // Every reason's count by name (zeros included).
   std::map<std::string, int64_t> RejectedByReason() const;
   std::map<uint32_t, ActorLedger> actors() const;
+  // Env steps counted lost, all actors together (ActorLedger::env_steps_lost).
+  int64_t env_steps_lost() const;
+
+  // A train actor's heartbeat: its count of env steps sent (ActorLedger::OnSentCount). Steps that have not
+  // arrived `grace` after a heartbeat counted them are counted lost, and a warning says so. Returns them.
+  int64_t OnActorSentCount(uint32_t actor_id, uint64_t env_steps_sent, ActorLedger::Clock::time_point now,
+                           ActorLedger::Clock::duration grace);
   // The run ids of other runs whose batches arrived (each warned of once, when its first batch came), in order
   // of their names; at most 16 are kept.
   std::vector<std::string> ForeignRuns() const;

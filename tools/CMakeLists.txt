@@ -1,5 +1,5 @@
 # tools/: the launcher, recorder, replayer, reporter and the benchmarks; each joins once it exists.
-foreach(dir ctl detect experiment launch record replay report train)
+foreach(dir ctl detect experiment launch probe record replay report train)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()

@@ -78,6 +78,28 @@ std::optional<std::pair<int, int>> LocationOf(const ConfigLocations& locations, 
   return std::nullopt;
 }
 
+// An empty `network { hidden_sizes: [] }` parses to the same message as none written, and ResolveDefaults
+// then gives the paper's widths: the file's value would be ignored without a word. The parser records where
+// the list was written even when it is empty; an error there, in the parse errors' format.
+Status RefuseAnEmptyHiddenSizes(const config::RunConfig& config,
+                                const google::protobuf::TextFormat::ParseInfoTree& tree,
+                                std::string_view source_name) {
+  const google::protobuf::FieldDescriptor* network =
+      config::RunConfig::descriptor()->FindFieldByName("network");
+  const google::protobuf::FieldDescriptor* hidden_sizes =
+      config::NetworkConfig::descriptor()->FindFieldByName("hidden_sizes");
+  const google::protobuf::TextFormat::ParseInfoTree* nested = tree.GetTreeForNested(network, -1);
+  if (nested == nullptr || config.network().hidden_sizes_size() > 0) return Status::Ok();
+  const google::protobuf::TextFormat::ParseLocation at = nested->GetLocation(hidden_sizes, 0);
+  if (at.line < 0) return Status::Ok();  // not written
+  std::string widths;
+  for (int width : kPaperHiddenSizes) widths += (widths.empty() ? "" : ", ") + std::to_string(width);
+  return InvalidArgumentError(std::string(source_name) + ":" + std::to_string(at.line + 1) + ":" +
+                              std::to_string(at.column + 1) +
+                              ": error: field 'network.hidden_sizes': an empty list means the default [" +
+                              widths + "]; give at least one layer width, or leave the field out");
+}
+
 }  // namespace
 
 StatusOr<config::RunConfig> ParseRunConfig(std::string_view text, std::string_view source_name,
@@ -90,13 +112,14 @@ StatusOr<config::RunConfig> ParseRunConfig(std::string_view text, std::string_vi
   parser.AllowUnknownField(false);
   parser.AllowFieldNumber(false);
   google::protobuf::TextFormat::ParseInfoTree tree;
-  if (locations != nullptr) parser.WriteLocationsTo(&tree);
+  parser.WriteLocationsTo(&tree);
   const bool parsed = parser.ParseFromString(std::string(text), &config);
   if (!parsed || errors.has_errors()) {
     std::string report = errors.Report();
     if (report.empty()) report = std::string(source_name) + ": error: not a valid rqf.config.RunConfig";
     return InvalidArgumentError(std::move(report));
   }
+  RQF_RETURN_IF_ERROR(RefuseAnEmptyHiddenSizes(config, tree, source_name));
   if (locations != nullptr) CollectLocations(config, tree, "", locations);
   return config;
 }
@@ -124,7 +147,10 @@ StatusOr<config::RunConfig> LoadRunConfig(const std::filesystem::path& path,
   RQF_RETURN_IF_ERROR(ApplyConfigOverrides(overrides, &config));
   ResolveDefaults(&config);
   const std::vector<ConfigIssue> issues = FindConfigIssues(config);
-  if (issues.empty()) return config;
+  if (issues.empty()) {
+    RQF_RETURN_IF_ERROR(FindOverridesWithoutEffect(config, overrides));
+    return config;
+  }
   std::string message;
   for (const ConfigIssue& issue : issues) {
     // Name where the bad value came from: the last override that touched the field, else the file.

@@ -8,6 +8,7 @@
 #include <google/protobuf/stubs/strutil.h>
 #include <google/protobuf/text_format.h>
 
+#include "common/config/config_defaults.h"
 #include "common/config/name_suggestion.h"
 
 namespace rqf {
@@ -286,6 +287,14 @@ Status ApplyConfigOverride(std::string_view assignment, Message* message) {
       return error(shown + " (" + DescribeType(*field) + ") does not take '" + std::string(value) +
                    "': " + errors.text());
     }
+    if (whole_list && parsed->GetReflection()->FieldSize(*parsed, field) == 0 &&
+        field == config::NetworkConfig::descriptor()->FindFieldByName("hidden_sizes")) {
+      // ResolveDefaults reads an empty list as "not written": the run would use the paper's widths.
+      std::string widths;
+      for (int width : kPaperHiddenSizes) widths += (widths.empty() ? "" : ", ") + std::to_string(width);
+      return error(shown + " cannot be emptied: an empty list means the default [" + widths +
+                   "]; give at least one layer width");
+    }
     if (step.index >= 0) {
       if (parsed->GetReflection()->FieldSize(*parsed, field) != 1) {
         return error(shown + " takes one value, got '" + std::string(value) + "'");
@@ -304,6 +313,39 @@ Status ApplyConfigOverrides(const std::vector<std::string>& assignments, Message
   for (const std::string& assignment : assignments)
     RQF_RETURN_IF_ERROR(ApplyConfigOverride(assignment, message));
   return Status::Ok();
+}
+
+Status FindOverridesWithoutEffect(const config::RunConfig& config,
+                                  const std::vector<std::string>& assignments) {
+  // A field that only qualifies one choice of another field: (field, choice field, the choice, in force).
+  struct Qualifier {
+    std::string_view field;
+    std::string_view choice_field;
+    std::string_view choice;
+    bool in_force;
+  };
+  const Qualifier qualifiers[] = {
+      {"learner.huber_delta", "learner.loss", "HUBER",
+       config.learner().loss() == config::LearnerConfig::HUBER},
+      {"learner.top_fraction", "learner.target", "TOP_FRACTION_MEAN",
+       config.learner().target() == config::LearnerConfig::TOP_FRACTION_MEAN},
+      {"exploration.inverse_power", "exploration.epsilon_schedule", "INVERSE_POWER",
+       config.exploration().epsilon_schedule() == config::ExplorationConfig::INVERSE_POWER},
+  };
+  std::string message;
+  for (const std::string& assignment : assignments) {
+    const std::string path = OverrideFieldPath(assignment);
+    for (const Qualifier& q : qualifiers) {
+      if (q.in_force || path != q.field) continue;
+      if (!message.empty()) message += '\n';
+      message += "override '" + assignment + "' has no effect: " + std::string(q.field) +
+                 " is used only with " + std::string(q.choice_field) + " " + std::string(q.choice) +
+                 " (add --set " + std::string(q.choice_field) + "=" + std::string(q.choice) +
+                 ", or leave it out)";
+    }
+  }
+  if (message.empty()) return Status::Ok();
+  return InvalidArgumentError(std::move(message));
 }
 
 }  // namespace rqf

@@ -7,7 +7,8 @@
 //   - strings may be bare: `run.name=exp1` (or quoted: `run.name="exp 1"`);
 //   - enums in any case: `learner.algorithm=iqf`, `network.activation=RELU`;
 //   - a repeated field is replaced by a list: `network.hidden_sizes=[64,64]` or `network.hidden_sizes=64,64`
-//     (`[]` empties it), or one element is set by index: `network.hidden_sizes[0]=128`;
+//     (`[]` empties it, except a list whose emptiness means its default, such as network.hidden_sizes:
+//     that is refused), or one element is set by index: `network.hidden_sizes[0]=128`;
 //   - a message is replaced whole: `initial_graph={preset: PAPER_AFTER agent: 2}`,
 //     `schedule.event=[{at_episode: 50 malfunction {agent: 1 mode: ZERO_ACTION}}]`.
 // Overrides apply before defaults are resolved and before validation, in the order given.
@@ -20,6 +21,7 @@
 #include <google/protobuf/message.h>
 
 #include "common/status.h"
+#include "idl/config.pb.h"
 
 namespace rqf {
 
@@ -30,6 +32,13 @@ Status ApplyConfigOverride(std::string_view assignment, google::protobuf::Messag
 
 // Applies each assignment in order; stops at the first error.
 Status ApplyConfigOverrides(const std::vector<std::string>& assignments, google::protobuf::Message* message);
+
+// A value the user sets must take effect or be refused: kInvalidArgument naming each of `assignments` that
+// sets a field the resolved `config` does not use (learner.huber_delta without learner.loss HUBER,
+// learner.top_fraction without learner.target TOP_FRACTION_MEAN, exploration.inverse_power without
+// exploration.epsilon_schedule INVERSE_POWER), one line each. Only overrides are checked: a resolved config
+// file writes every field, used or not.
+Status FindOverridesWithoutEffect(const config::RunConfig& config, const std::vector<std::string>& assignments);
 
 // The path part of an assignment without indices ("schedule.event.at_episode" for
 // "schedule.event[0].at_episode=5"), or "" when it has no '='.

@@ -190,14 +190,16 @@ void CheckLearner(Checker& check, const config::LearnerConfig& learner) {
               "cannot be true together with learner.lockstep (lockstep schedules updates by insert count)");
   }
   check.IntAtLeast("learner.rate_limiter_tolerance_env_steps", learner.rate_limiter_tolerance_env_steps(), 1);
-  if (learner.loss() == config::LearnerConfig::HUBER) {
-    check.DoubleInRange("learner.huber_delta", learner.huber_delta(), 0, true, kInf, true);
-  }
-  if (learner.target() == config::LearnerConfig::TOP_FRACTION_MEAN) {
-    check.DoubleInRange("learner.top_fraction", learner.top_fraction(), 0, true, 1, false);
-  }
+  // A qualifying field is checked whatever the choice it qualifies: a bad value is refused, never kept
+  // unseen until someone switches the choice (its default is valid; an override that has no effect is
+  // refused by FindOverridesWithoutEffect).
+  check.DoubleInRange("learner.huber_delta", learner.huber_delta(), 0, true, kInf, true);
+  check.DoubleInRange("learner.top_fraction", learner.top_fraction(), 0, true, 1, false);
   check.DoubleInRange("learner.max_gradient_norm", learner.max_gradient_norm(), 0, false, kInf, true);
   check.DoubleInRange("learner.reward_clip", learner.reward_clip(), 0, false, kInf, true);
+  check.DoubleInRange("learner.reward_scale", learner.reward_scale(), 0, true, kInf, true);
+  check.IntInRange("learner.n_step", learner.n_step(), 1, 100);
+  check.DoubleInRange("learner.team_weight_mean", learner.team_weight_mean(), 0, false, kInf, true);
 }
 
 void CheckExploration(Checker& check, const config::ExplorationConfig& exploration) {
@@ -208,9 +210,7 @@ void CheckExploration(Checker& check, const config::ExplorationConfig& explorati
   }
   check.IntAtLeast("exploration.epsilon_decay_episodes", exploration.epsilon_decay_episodes(), 0);
   check.DoubleInRange("exploration.gaussian_sigma", exploration.gaussian_sigma(), 0, false, kInf, true);
-  if (exploration.epsilon_schedule() == config::ExplorationConfig::INVERSE_POWER) {
-    check.DoubleInRange("exploration.inverse_power", exploration.inverse_power(), 0, true, kInf, true);
-  }
+  check.DoubleInRange("exploration.inverse_power", exploration.inverse_power(), 0, true, kInf, true);
 }
 
 void CheckSchedule(Checker& check, const config::RunConfig& config) {

@@ -3,10 +3,12 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <type_traits>
 
 #include <spdlog/spdlog.h>
 
 #include "common/blas_threads.h"
+#include "common/learning/mlp_bf16.h"
 
 namespace rqf {
 
@@ -74,8 +76,24 @@ void Mlp<Scalar>::Initialize(Rng& rng) {
 // blocks of 128 (docs/BENCHMARKS.md).
 constexpr Eigen::Index kColumnBlock = 128;
 
+// The bf16 pass exists for float networks only: true iff `ws` asks for it (dies for a double network).
+template <typename Scalar>
+bool UsesBf16(const MlpWorkspace<Scalar>& ws) {
+  if (ws.precision != MatmulPrecision::kBf16) return false;
+  if constexpr (!std::is_same_v<Scalar, float>) {
+    spdlog::critical("Mlp: bf16 matrix products are for float networks");
+    std::abort();
+  }
+  return true;
+}
+
 template <typename Scalar>
 void Mlp<Scalar>::Forward(const MatrixRef<Scalar>& input, MlpWorkspace<Scalar>* ws) const {
+  if constexpr (std::is_same_v<Scalar, float>) {
+    if (UsesBf16(*ws)) return Bf16Forward(*this, input, ws);
+  } else {
+    UsesBf16(*ws);
+  }
   const int layers = spec_.num_layers();
   const Eigen::Index batch = input.cols();
   ws->activations.resize(layers);
@@ -104,6 +122,11 @@ void Mlp<Scalar>::Forward(const MatrixRef<Scalar>& input, MlpWorkspace<Scalar>* 
 template <typename Scalar>
 void Mlp<Scalar>::Backward(const MatrixRef<Scalar>& input, const MatrixRef<Scalar>& d_output,
                            MlpWorkspace<Scalar>* ws, Vector<Scalar>* gradient) const {
+  if constexpr (std::is_same_v<Scalar, float>) {
+    if (UsesBf16(*ws)) return Bf16Backward(*this, input, d_output, ws, gradient);
+  } else {
+    UsesBf16(*ws);
+  }
   const int layers = spec_.num_layers();
   const Eigen::Index batch = input.cols();
   gradient->resize(parameters_.size());

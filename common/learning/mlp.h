@@ -10,15 +10,19 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "common/eigen_types.h"
+#include "common/learning/bf16_matmul.h"
 #include "common/rng.h"
 
 namespace rqf {
 
 enum class Activation { kTanh, kRelu };
+
+struct Bf16Pass;  // common/learning/mlp_bf16.h
 
 const char* ActivationName(Activation activation);
 
@@ -46,6 +50,12 @@ struct MlpWorkspace {
   std::vector<Matrix<Scalar>> activations;  // activations[l]: (layer_output(l) x batch)
   Matrix<Scalar> delta;                     // (width x batch), the gradient w.r.t. a pre-activation
   Matrix<Scalar> delta_next;
+  // kBf16 (Mlp<float> only): the hidden-to-hidden layers' products take bf16 operands
+  // (common/learning/mlp_bf16.h); kFp32: every product is fp32.
+  MatmulPrecision precision = MatmulPrecision::kFp32;
+  // The bf16 pass's buffers and oneDNN primitives, made on first use. A copied workspace shares them: give
+  // each thread a workspace of its own.
+  std::shared_ptr<Bf16Pass> bf16;
   const Matrix<Scalar>& output() const { return activations.back(); }
 };
 
@@ -69,7 +79,7 @@ class Mlp {
   int64_t bias_offset(int l) const { return offsets_[l] + int64_t(spec_.layer_output(l)) * spec_.layer_input(l); }
 
   // input: (input_dim x batch). Leaves every layer's activation in `ws`; ws->output() is
-  // (output_dim x batch).
+  // (output_dim x batch). ws->precision picks fp32 or bf16 products (common/learning/mlp_bf16.h).
   void Forward(const MatrixRef<Scalar>& input, MlpWorkspace<Scalar>* ws) const;
 
   // Backpropagates d_output = dLoss/dOutput (output_dim x batch) through the pass that `ws` holds

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <string>
+#include <type_traits>
 
 #include <spdlog/spdlog.h>
 
@@ -42,6 +43,15 @@ std::string UpdateOptions::Validate(const BasisSpec& basis) const {
   }
   if (!(max_gradient_norm >= 0)) return "max_gradient_norm must be >= 0, got " + std::to_string(max_gradient_norm);
   if (!(reward_clip >= 0)) return "reward_clip must be >= 0, got " + std::to_string(reward_clip);
+  if (!(team_weight_mean >= 0) || !std::isfinite(team_weight_mean)) {
+    return "team_weight_mean must be >= 0 and finite, got " + std::to_string(team_weight_mean);
+  }
+  if (!(reward_scale > 0) || !std::isfinite(reward_scale)) {
+    return "reward_scale must be > 0 and finite, got " + std::to_string(reward_scale);
+  }
+  if (matmul_precision == MatmulPrecision::kBf16) {
+    if (std::string reason = Bf16MatmulUnsupportedReason(); !reason.empty()) return "matmul_precision BF16: " + reason;
+  }
   return "";
 }
 
@@ -71,10 +81,22 @@ void JointBatch<Scalar>::Resize(int num_agents, int obs_dim, int action_dim, int
   next_observations.assign(num_agents, Matrix<Scalar>::Zero(obs_dim, batch_size));
   rewards = Vector<Scalar>::Zero(batch_size);
   terminals = Vector<Scalar>::Zero(batch_size);
+  bootstrap_discounts.resize(0);
 }
 
 template <typename Scalar>
-TdUpdater<Scalar>::TdUpdater(const UpdateOptions& options, ThreadPool* pool) : options_(options), pool_(pool) {}
+TdUpdater<Scalar>::TdUpdater(const UpdateOptions& options, ThreadPool* pool) : options_(options), pool_(pool) {
+  if (options_.matmul_precision == MatmulPrecision::kBf16) {
+    if (!std::is_same_v<Scalar, float>) {
+      spdlog::critical("TdUpdater: matmul_precision BF16 needs float networks");
+      std::abort();
+    }
+    if (const std::string reason = Bf16MatmulUnsupportedReason(); !reason.empty()) {
+      spdlog::critical("TdUpdater: {}", reason);
+      std::abort();
+    }
+  }
+}
 
 template <typename Scalar>
 void TdUpdater<Scalar>::ParallelForAgents(int n, const std::function<void(int)>& fn) {
@@ -108,6 +130,7 @@ void TdUpdater<Scalar>::Bootstrap(UpdateRule rule, const std::vector<AgentNetwor
   ParallelForAgents(n, [&](int j) {
     AgentWorkspace& w = (*workspaces)[j];
     const AgentNetworks<Scalar>& agent = team[j];
+    w.prediction.precision = w.target.precision = w.next_prediction.precision = options_.matmul_precision;
     w.in_loss = rule == UpdateRule::kIndependent || team_weights[j] != 0.0;
     agent.target.Coefficients(batch.next_observations[j], &w.target);
     Rng agent_rng = update_rng.Derive(j);
@@ -148,11 +171,14 @@ UpdateDiagnostics TdUpdater<Scalar>::LossAndGradients(UpdateRule rule, const std
   diag.agent_greedy_square.resize(n);
   diag.agent_greedy_saturation.resize(n);
   diag.agent_gradient_norm.resize(n);
-  const Scalar gamma = Scalar(options_.gamma);
-  const Vector<Scalar> discount = gamma * (Vector<Scalar>::Ones(b) - batch.terminals);  // (B)
+  const Vector<Scalar> not_terminal = Vector<Scalar>::Ones(b) - batch.terminals;  // (B)
+  const Vector<Scalar> discount = batch.bootstrap_discounts.size() == b
+                                      ? Vector<Scalar>(batch.bootstrap_discounts.cwiseProduct(not_terminal))
+                                      : Vector<Scalar>(Scalar(options_.gamma) * not_terminal);  // (B)
   const Scalar clip = Scalar(options_.reward_clip);
   const Vector<Scalar> rewards =
-      clip > 0 ? Vector<Scalar>(batch.rewards.array().max(-clip).min(clip).matrix()) : batch.rewards;  // (B)
+      Scalar(options_.reward_scale) *
+      (clip > 0 ? Vector<Scalar>(batch.rewards.array().max(-clip).min(clip).matrix()) : batch.rewards);  // (B)
   Vector<Scalar> d_loss;  // (B) dLoss/d(y - Q)
   double q_sum = 0.0;
   for (int j = 0; j < n; ++j) {
@@ -286,11 +312,26 @@ UpdateDiagnostics TdUpdater<Scalar>::Update(UpdateRule rule, std::vector<AgentNe
   return diag;
 }
 
+std::vector<double> ScaledTeamWeights(std::span<const double> graph_weights, double mean) {
+  std::vector<double> weights(graph_weights.begin(), graph_weights.end());
+  if (!(mean > 0)) return weights;
+  double sum = 0;
+  for (double c : weights) sum += c;
+  if (sum > 0) {
+    for (double& c : weights) c *= mean * double(weights.size()) / sum;
+  }
+  return weights;
+}
+
 template <typename Scalar>
 UpdateDiagnostics TdUpdater<Scalar>::RelationalUpdate(std::vector<AgentNetworks<Scalar>>& team,
                                                       const JointBatch<Scalar>& batch, const RelationalGraph& graph,
                                                       Rng& rng, std::vector<AgentNetworks<Scalar>>* twin) {
-  return Update(UpdateRule::kRelational, team, twin, batch, graph.team_weights(), rng);
+  if (!(options_.team_weight_mean > 0)) {
+    return Update(UpdateRule::kRelational, team, twin, batch, graph.team_weights(), rng);
+  }
+  return Update(UpdateRule::kRelational, team, twin, batch,
+                ScaledTeamWeights(graph.team_weights(), options_.team_weight_mean), rng);
 }
 
 template <typename Scalar>

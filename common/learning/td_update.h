@@ -25,6 +25,15 @@
 //              element-wise min of the two target networks' maxima: the Q-functionals code's `minq`; the
 //              twin updates need the second team, and the first team is the one that acts);
 //   reward_clip  r clipped to [-reward_clip, reward_clip] in y;
+//   reward_scale r (after the clip) multiplied by reward_scale in y, so that y, Q and the loss are in scaled
+//              units (a flip's -100 with 0.01 is a TD error of ~1, inside a Huber delta of 1);
+//   team_weight_mean  > 0: RQF's c_j scaled so that their mean is this (the graph's relative weights kept, its
+//              scale chosen: with 1, PAPER_BEFORE's c_j = 4 become 1 and RQF before a malfunction is exactly the
+//              sum; with 1/n, Q_team is the agents' weighted mean and each Q_j is on the team value's scale, as
+//              IQF's are); 0: the graph's c_j as they are;
+//   n-step returns  a batch may carry each sample's bootstrap discount (learner/replay_buffer.h composes
+//              r_t + gamma r_{t+1} + ... + gamma^{m-1} r_{t+m-1} with discount gamma^m and s' = s_{t+m});
+//              without it every sample's discount is gamma.
 //   max_gradient_norm  all trained agents' gradients scaled together so that their global L2 norm is at most it.
 // An agent whose team weight is 0 is outside the loss: like a PyTorch parameter without a gradient,
 // its optimiser does not step and its prediction weights stay unchanged (its target still soft-updates).
@@ -68,6 +77,9 @@ struct JointBatch {
   std::vector<Matrix<Scalar>> next_observations;  // per agent: (obs_dim x B)
   Vector<Scalar> rewards;                         // (B) team reward
   Vector<Scalar> terminals;                       // (B) 1 if s' is terminal (a flip), else 0
+  // (B) the discount of each sample's bootstrap value: gamma^m for an m-step return. Empty: gamma for
+  // every sample (one-step transitions).
+  Vector<Scalar> bootstrap_discounts;
 
   int num_agents() const { return static_cast<int>(observations.size()); }
   int batch_size() const { return static_cast<int>(rewards.size()); }
@@ -89,8 +101,14 @@ struct UpdateOptions {
   double top_fraction = 0.01;    // kTopFractionMean: the mean of max(1, round(top_fraction * M)) samples
   double max_gradient_norm = 0;  // 0: no clip
   double reward_clip = 0;        // 0: no clip
+  double reward_scale = 1;       // r multiplied by it in y (after the clip); 1: the paper's rewards
+  double team_weight_mean = 0;   // kRelational: > 0 scales c_j to this mean; 0: the graph's c_j
+  // kBf16 (TdUpdater<float> only, a CPU with AVX512_BF16): the hidden-to-hidden layers' products of the
+  // prediction and target passes take bf16 operands (common/learning/mlp_bf16.h). The parameters, Adam's
+  // state, the soft target update, the K-coefficient products with phi and their max, y and the loss stay fp32.
+  MatmulPrecision matmul_precision = MatmulPrecision::kFp32;
 
-  // Empty if the options can be used with `basis`, else a message naming the field.
+  // Empty if the options can be used with `basis` (and kBf16 on this CPU), else a message naming the field.
   std::string Validate(const BasisSpec& basis) const;
   // Samples averaged by kTopFractionMean.
   int TopCount() const;
@@ -122,12 +140,17 @@ inline constexpr double kSaturatedAction = 0.9;
 
 enum class UpdateRule { kRelational, kIndependent };
 
+// The team weights c_j that RQF's update uses: `graph_weights` as they are when `mean` <= 0, else scaled so that
+// their mean is `mean` (UpdateOptions::team_weight_mean; all zero stays all zero).
+std::vector<double> ScaledTeamWeights(std::span<const double> graph_weights, double mean);
+
 // Holds the per-agent workspaces of the update so that steady-state updates do not allocate.
 // Thread safety: one TdUpdater per learner thread.
 template <typename Scalar>
 class TdUpdater {
  public:
-  // `pool` may be null (single-threaded); it must outlive the updater.
+  // `pool` may be null (single-threaded); it must outlive the updater. REQUIRES: options.Validate is empty
+  // for the basis; kBf16 only with Scalar = float (dies otherwise).
   TdUpdater(const UpdateOptions& options, ThreadPool* pool);
 
   const UpdateOptions& options() const { return options_; }

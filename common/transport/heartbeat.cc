@@ -20,6 +20,7 @@ static_assert(uint8_t(ProcessState::kWaitingForWeights) == kStateWaitingForWeigh
 static_assert(uint8_t(ProcessState::kRunning) == kStateRunning);
 static_assert(uint8_t(ProcessState::kThrottled) == kStateThrottled);
 static_assert(uint8_t(ProcessState::kStopping) == kStateStopping);
+static_assert(uint8_t(ProcessState::kPaused) == kStatePaused);
 
 struct HeartbeatWriter::Impl {
   std::unique_ptr<transport::Writer<ProcessHeartbeat>> writer;
@@ -54,6 +55,7 @@ transport::TransportStatus HeartbeatWriter::Write(const Heartbeat& heartbeat) {
   sample.samples_per_s(heartbeat.samples_per_s);
   sample.last_version_seen(heartbeat.last_version_seen);
   sample.timestamp_ns(heartbeat.timestamp_ns);
+  sample.env_steps_sent(heartbeat.env_steps_sent);
   return impl_->writer->Write(sample, std::chrono::milliseconds(0));
 }
 
@@ -87,6 +89,7 @@ transport::TransportStatus HeartbeatReader::Take(std::size_t max, std::chrono::n
     h.samples_per_s = sample.samples_per_s();
     h.last_version_seen = sample.last_version_seen();
     h.timestamp_ns = sample.timestamp_ns();
+    h.env_steps_sent = sample.env_steps_sent();
   }
   return status;
 }

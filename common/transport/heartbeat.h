@@ -28,7 +28,8 @@ enum class ProcessState : uint8_t {
   kWaitingForWeights = 1,
   kRunning = 2,
   kThrottled = 3,
-  kStopping = 4
+  kStopping = 4,
+  kPaused = 5  // the learner holds the run (an operator's pause)
 };
 
 // One rqf::ProcessHeartbeat sample, field for field.
@@ -44,6 +45,7 @@ struct Heartbeat {
   double samples_per_s = 0;
   uint64_t last_version_seen = 0;
   int64_t timestamp_ns = 0;  // CLOCK_REALTIME, nanoseconds since the Unix epoch
+  uint64_t env_steps_sent = 0;  // train actors: env steps sent, by the actor's count of the insert credit
 };
 
 class HeartbeatWriter {

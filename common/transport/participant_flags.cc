@@ -2,15 +2,24 @@
 
 #include <CLI/CLI.hpp>
 
+#include <string>
+
 namespace rqf::transport {
 
-void AddParticipantFlags(CLI::App* app, ParticipantOptions* options) {
-  app->add_option("--dds-domain", options->domain_id,
-                  "DDS domain id (0..232); runs in different domains never meet")
-      ->capture_default_str();
+void AddParticipantFlags(CLI::App* app, ParticipantOptions* options, DdsFlagDefaults defaults) {
+  // The default is said in words: CLI11's "=0" would be the struct's value, not the one that applies.
+  const bool from_config = defaults == DdsFlagDefaults::kConfig;
+  const std::string domain_default =
+      from_config ? "the config's transport.domain_id"
+                  : "the domain of --run-dir's learner, else " + std::to_string(options->domain_id);
+  const std::string prefix_default = from_config
+                                         ? "the config's transport.topic_prefix"
+                                         : "the prefix of --run-dir's learner, else " + options->topic_prefix;
+  app->add_option(
+      "--dds-domain", options->domain_id,
+      "DDS domain id (0..232); runs in different domains never meet (default: " + domain_default + ")");
   app->add_option("--dds-prefix", options->topic_prefix,
-                  "Prefix of every topic name, e.g. rqf/ -> rqf/params")
-      ->capture_default_str();
+                  "Prefix of every topic name, e.g. rqf/ -> rqf/params (default: " + prefix_default + ")");
   app->add_option("--dds-profile", options->profile,
                   "Transport profile: local, multihost, builtin or an XML file (default $RQF_DDS_PROFILE, "
                   "else local)");
@@ -20,7 +29,8 @@ void AddParticipantFlags(CLI::App* app, ParticipantOptions* options) {
                   "IP:port of a Fast DDS discovery server to join (default $RQF_DISCOVERY_SERVER)");
 }
 
-void OverrideFromGivenFlags(const CLI::App& app, const ParticipantOptions& flags, ParticipantOptions* options) {
+void OverrideFromGivenFlags(const CLI::App& app, const ParticipantOptions& flags,
+                            ParticipantOptions* options) {
   if (app.count("--dds-domain") > 0) options->domain_id = flags.domain_id;
   if (app.count("--dds-prefix") > 0) options->topic_prefix = flags.topic_prefix;
   if (app.count("--dds-profile") > 0) options->profile = flags.profile;

@@ -8,18 +8,27 @@ class App;
 
 namespace rqf::transport {
 
+// Where a process takes the DDS domain and topic prefix that no flag gives; --help says it, since the
+// ParticipantOptions defaults (0, "rqf/") are not what such a process uses.
+enum class DdsFlagDefaults {
+  kConfig,  // the config's transport section (rqf-learner, rqf-actor, rqf-launch, rqf-record, rqf-replay)
+  kRunDirEndpoint,  // rqf-ctl: the endpoint of --run-dir's learner, else ParticipantOptions' own
+};
+
 // Adds the command-line flags every rqf process shares for joining a run's DDS domain, writing into
 // *options (which must outlive the parse):
-//   --dds-domain N          ParticipantOptions::domain_id
-//   --dds-prefix P          topic_prefix (default "rqf/")
+//   --dds-domain N          ParticipantOptions::domain_id (default: see `defaults`)
+//   --dds-prefix P          topic_prefix (default: see `defaults`)
 //   --dds-profile NAME|XML  profile (default: $RQF_DDS_PROFILE, else "local")
 //   --dds-profiles-dir DIR  profiles_dir
 //   --discovery-server IP:PORT  discovery_server (default: $RQF_DISCOVERY_SERVER)
 // The values are checked by ParticipantOptions::Validate() when the participant is created.
-void AddParticipantFlags(CLI::App* app, ParticipantOptions* options);
+void AddParticipantFlags(CLI::App* app, ParticipantOptions* options,
+                         DdsFlagDefaults defaults = DdsFlagDefaults::kConfig);
 
 // Copies into *options each field of `flags` (filled by AddParticipantFlags on `app`) whose flag was given on
 // the command line, so that a flag overrides the config's transport section and an absent one does not.
-void OverrideFromGivenFlags(const CLI::App& app, const ParticipantOptions& flags, ParticipantOptions* options);
+void OverrideFromGivenFlags(const CLI::App& app, const ParticipantOptions& flags,
+                            ParticipantOptions* options);
 
 }  // namespace rqf::transport

@@ -9,7 +9,9 @@
   Shared-memory segment: each participant's segment holds the samples it has sent and that readers
   have not yet consumed. Fast DDS's default of 512 KiB cannot hold one 2.2 MB Params sample (it logs
   "segment_size may be insufficient" and crawls at ~30 samples/s); 32 MiB holds the weights several
-  times over plus a window of transition batches.
+  times over plus a window of transition batches. Each process still logs that warning once, just after it
+  joins (measured: with 32 MiB and with 128 MiB alike, never again in a 2,500-episode run, nothing lost); a
+  larger segment does not remove it, and it is explained once in README ("Running").
 
   Selected with ParticipantOptions.profile = "local", RQF_DDS_PROFILE=local, or by default. Loaded by
   common/transport with load_XML_profiles_file(); the participant profile name must be

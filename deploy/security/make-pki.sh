@@ -19,7 +19,8 @@
 # host as unicast initial peer (so no multicast is needed across hosts); multicast still works on a LAN.
 # Roles and their permissions (topic names carry the run's prefix, e.g. rqf_smoke/params, hence the
 # leading '*' of each rule):
-#   learner   publish params, control, status, command_reply; subscribe transitions, episodes, status, command
+#   learner   publish params, control, status, command_reply; subscribe transitions, episodes, status, command,
+#             control (at its start it listens for another run's live learner on the same domain and prefix)
 #   actor     publish transitions, episodes, status; subscribe params, control
 #   recorder  subscribe transitions, episodes, params, control, status, command; publish nothing
 #   operator  publish command (rqf-ctl: live control of the learner); subscribe command_reply, control
@@ -336,7 +337,7 @@ EOF
 
 for role in learner actor recorder operator "${deny_roles[@]}"; do make_identity "$role"; done
 
-make_permissions learner "*params *control *status *command_reply" "*transitions *episodes *status *command"
+make_permissions learner "*params *control *status *command_reply" "*transitions *episodes *status *command *control"
 make_permissions actor "*transitions *episodes *status" "*params *control"
 make_permissions recorder "" "*transitions *episodes *params *control *status *command"
 # Only the operator's identity may command the learner; an actor's cannot (tests/integration/security_test.cc).

@@ -46,3 +46,25 @@ target_compile_definitions(security_test PRIVATE RQF_LEARNER_BINARY="$<TARGET_FI
                            RQF_ACTOR_BINARY="$<TARGET_FILE:rqf-actor>" RQF_CTL_BINARY="$<TARGET_FILE:rqf-ctl>"
                            RQF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(security_test rqf-learner rqf-actor rqf-ctl)
+
+# Lost transitions do not deadlock a run: a learner that drops every 5th batch (its test hook) and one stopped
+# with SIGSTOP for 8 s under rqf-launch both finish the (shortened) smoke run; shared memory and loopback only.
+rqf_add_test(NAME lost_transitions_test SOURCES lost_transitions_test.cc child_process.cc LABELS integration
+             TIMEOUT 600)
+target_compile_definitions(lost_transitions_test PRIVATE RQF_LAUNCH_BINARY="$<TARGET_FILE:rqf-launch>"
+                           RQF_LEARNER_BINARY="$<TARGET_FILE:rqf-learner>" RQF_ACTOR_BINARY="$<TARGET_FILE:rqf-actor>"
+                           RQF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(lost_transitions_test rqf-launch rqf-learner rqf-actor)
+
+# Two runs on one DDS domain and topic prefix: the second is refused at its start (exit 2), the first goes on.
+rqf_add_test(NAME two_runs_test SOURCES two_runs_test.cc child_process.cc LABELS integration TIMEOUT 300)
+target_compile_definitions(two_runs_test PRIVATE RQF_LAUNCH_BINARY="$<TARGET_FILE:rqf-launch>"
+                           RQF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(two_runs_test rqf-launch rqf-learner rqf-actor)
+
+# A run stopped and resumed without DDS flags rejoins the domain and prefix it was started on.
+rqf_add_test(NAME resume_endpoint_test SOURCES resume_endpoint_test.cc child_process.cc LABELS integration
+             TIMEOUT 400)
+target_compile_definitions(resume_endpoint_test PRIVATE RQF_LAUNCH_BINARY="$<TARGET_FILE:rqf-launch>"
+                           RQF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(resume_endpoint_test rqf-launch rqf-learner rqf-actor)

@@ -1,6 +1,9 @@
 rqf_add_test(NAME replay_buffer_test SOURCES replay_buffer_test.cc LIBS rqf_learner_core LABELS unit)
+rqf_add_test(NAME n_step_returns_test SOURCES n_step_returns_test.cc LIBS rqf_learner_core LABELS unit)
 rqf_add_test(NAME rate_limiter_test SOURCES rate_limiter_test.cc LIBS rqf_learner_core LABELS unit)
 rqf_add_test(NAME sample_validator_test SOURCES sample_validator_test.cc LIBS rqf_learner_engine LABELS unit TIMEOUT 60)
+rqf_add_test(NAME actor_ledger_test SOURCES actor_ledger_test.cc LIBS rqf_learner_engine LABELS unit TIMEOUT 60)
+rqf_add_test(NAME lost_transitions_credit_test SOURCES lost_transitions_credit_test.cc LIBS rqf_learner_engine LABELS unit TIMEOUT 60)
 rqf_add_test(NAME epsilon_schedule_test SOURCES epsilon_schedule_test.cc LIBS rqf_learner_engine LABELS unit TIMEOUT 60)
 rqf_add_test(NAME malfunction_detector_test SOURCES malfunction_detector_test.cc LIBS rqf_learner_engine LABELS unit TIMEOUT 120)
 rqf_add_test(NAME learner_detection_test SOURCES learner_detection_test.cc LIBS rqf_learner_engine LABELS unit TIMEOUT 120)
@@ -21,3 +24,6 @@ rqf_add_test(NAME learner_process_test SOURCES learner_process_test.cc ${PROJECT
 target_compile_definitions(learner_process_test PRIVATE RQF_LEARNER_BINARY="$<TARGET_FILE:rqf-learner>"
                            RQF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(learner_process_test rqf-learner)
+rqf_add_test(NAME checksummed_file_test SOURCES checksummed_file_test.cc LIBS rqf_learner_engine LABELS unit TIMEOUT 60)
+rqf_add_test(NAME learner_resume_fallback_test SOURCES learner_resume_fallback_test.cc LIBS rqf_learner_engine
+             LABELS unit TIMEOUT 120)

@@ -144,20 +144,23 @@ TEST(EvaluationRoundsTest, WaitsForTheFirstWeightsBeforeRequesting) {
   EXPECT_TRUE(rounds.active());
 }
 
-TEST(EvaluationRoundsTest, AReissuedRoundHasANewIdTheNewestVersionAndDropsItsEpisodes) {
+TEST(EvaluationRoundsTest, AReissuedRoundHasANewIdAndVersionKeepsItsEpisodeAndDropsItsEpisodes) {
   EvaluationRounds rounds(/*every_episodes=*/100, /*episodes_per_round=*/2, /*trajectories_to_keep=*/1,
                           /*final_test_episodes=*/0);
   EXPECT_FALSE(rounds.Reissue(9)) << "no round is active";
   rounds.OnTrainingEpisodes(100);
-  rounds.Activate(7);
+  rounds.Activate(7, /*current_phase=*/0, /*weights_episode=*/95);
   const EvalRoundRequest first = *rounds.active();
+  EXPECT_EQ(first.weights_episode, 95);
   EXPECT_FALSE(rounds.AddEpisode(Episode(first, 1.0, false)));  // one of its two episodes
 
-  const auto reissued = rounds.Reissue(9);
+  const auto reissued = rounds.Reissue(9, /*weights_episode=*/130);
   ASSERT_TRUE(reissued);
   EXPECT_EQ(reissued->round_id, first.round_id + 1);
   EXPECT_EQ(reissued->pinned_version, 9u);
+  // Filed where it fell due, and saying truthfully which episode's weights it measures.
   EXPECT_EQ(reissued->global_episode, first.global_episode);
+  EXPECT_EQ(reissued->weights_episode, 130);
   EXPECT_EQ(rounds.reissued_rounds(), 1);
   // An episode of the first issue is stale now; the round needs two episodes of the new one.
   bool counted = true;
@@ -169,6 +172,7 @@ TEST(EvaluationRoundsTest, AReissuedRoundHasANewIdTheNewestVersionAndDropsItsEpi
   EXPECT_EQ(result->episodes, 2);
   EXPECT_DOUBLE_EQ(result->mean_return, 3.0);
   EXPECT_DOUBLE_EQ(result->stable_fraction, 0.5);
+  EXPECT_EQ(result->request.weights_episode, 130);
 }
 
 TEST(EvaluationRoundsTest, APeriodicRoundMeasuresThePhaseItRunsInAndAFinalTestItsOwn) {

@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 
 #include <gtest/gtest.h>
 
@@ -95,6 +96,151 @@ TEST(LearnerCheckpointTest, FindsTheLatestAndPrunesOldCheckpoints) {
     garbage << "\xff\xff\xff not a proto";
   }
   EXPECT_EQ(ReadProtoFile(dir / "ckpt-000000000200.binpb", &read).code(), StatusCode::kDataLoss);
+  std::filesystem::remove_all(dir);
+}
+
+// Checkpoints at 100, 200 and 300 updates, each with its sidecar, as the learner writes them.
+void WriteCheckpoints(const std::filesystem::path& dir) {
+  for (int64_t updates : {100, 200, 300}) {
+    const CheckpointPaths paths = CheckpointPathsFor(dir, updates);
+    checkpoint::Checkpoint ckpt;
+    ckpt.set_run_id("run");
+    ckpt.mutable_counters()->set_updates(updates);
+    ckpt.add_agents()->mutable_prediction()->Resize(1000, 0.5f);
+    learner::LearnerSidecar sidecar;
+    sidecar.set_updates(updates);
+    ASSERT_TRUE(WriteProtoFile(sidecar, paths.sidecar).ok());
+    ASSERT_TRUE(WriteProtoFile(ckpt, paths.checkpoint).ok());
+  }
+}
+
+std::string ReadBytes(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+void WriteBytes(const std::filesystem::path& path, const std::string& bytes) {
+  std::ofstream(path, std::ios::binary | std::ios::trunc) << bytes;
+}
+
+void FlipEightBytesInTheMiddle(const std::filesystem::path& path) {
+  std::string bytes = ReadBytes(path);
+  for (size_t i = bytes.size() / 2; i < bytes.size() / 2 + 8; ++i) bytes[i] = char(~bytes[i]);
+  WriteBytes(path, bytes);
+}
+
+void TruncateToAThird(const std::filesystem::path& path) {
+  const std::string bytes = ReadBytes(path);
+  WriteBytes(path, bytes.substr(0, bytes.size() / 3));
+}
+
+bool Contains(const std::string& text, const std::string& part) {
+  return text.find(part) != std::string::npos;
+}
+
+TEST(LearnerCheckpointTest, ReadingACheckpointWithFlippedBytesIsDataLossNamingTheFile) {
+  const auto dir = TempDir("flipped_read");
+  WriteCheckpoints(dir);
+  const auto file = CheckpointPathsFor(dir, 300).checkpoint;
+  FlipEightBytesInTheMiddle(file);
+  checkpoint::Checkpoint read;
+  const Status status = ReadProtoFile(file, &read);
+  EXPECT_EQ(status.code(), StatusCode::kDataLoss);
+  EXPECT_TRUE(Contains(status.message(), file.string() + " is damaged: checksum mismatch"))
+      << status.message();
+  bool verified = false;
+  ASSERT_TRUE(ReadProtoFile(CheckpointPathsFor(dir, 200).checkpoint, &read, &verified).ok());
+  EXPECT_TRUE(verified);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(LearnerCheckpointTest, AResumeSkipsANewestCheckpointWithFlippedBytes) {
+  const auto dir = TempDir("flipped");
+  WriteCheckpoints(dir);
+  FlipEightBytesInTheMiddle(CheckpointPathsFor(dir, 300).checkpoint);
+  auto whole = NewestWholeCheckpoint(dir);
+  ASSERT_TRUE(whole.ok()) << whole.status().ToString();
+  EXPECT_EQ(whole->checkpoint, CheckpointPathsFor(dir, 200).checkpoint);
+  ASSERT_EQ(whole->skipped.size(), 1u);
+  EXPECT_TRUE(Contains(whole->skipped[0], "ckpt-000000000300.binpb is damaged: checksum mismatch"))
+      << whole->skipped[0];
+  std::filesystem::remove_all(dir);
+}
+
+TEST(LearnerCheckpointTest, AResumeSkipsANewestCheckpointCutToAThird) {
+  const auto dir = TempDir("truncated");
+  WriteCheckpoints(dir);
+  TruncateToAThird(CheckpointPathsFor(dir, 300).checkpoint);
+  auto whole = NewestWholeCheckpoint(dir);
+  ASSERT_TRUE(whole.ok()) << whole.status().ToString();
+  EXPECT_EQ(whole->checkpoint, CheckpointPathsFor(dir, 200).checkpoint);
+  ASSERT_EQ(whole->skipped.size(), 1u);
+  EXPECT_TRUE(Contains(whole->skipped[0], "ckpt-000000000300.binpb is damaged")) << whole->skipped[0];
+  EXPECT_TRUE(Contains(whole->skipped[0], "(truncated)")) << whole->skipped[0];
+  std::filesystem::remove_all(dir);
+}
+
+TEST(LearnerCheckpointTest, AResumeSkipsCheckpointsWhoseSidecarIsMissingOrDamaged) {
+  const auto dir = TempDir("sidecar");
+  WriteCheckpoints(dir);
+  std::filesystem::remove(CheckpointPathsFor(dir, 300).sidecar);
+  FlipEightBytesInTheMiddle(CheckpointPathsFor(dir, 200).sidecar);
+  auto whole = NewestWholeCheckpoint(dir);
+  ASSERT_TRUE(whole.ok()) << whole.status().ToString();
+  EXPECT_EQ(whole->checkpoint, CheckpointPathsFor(dir, 100).checkpoint);
+  ASSERT_EQ(whole->skipped.size(), 2u);
+  EXPECT_TRUE(Contains(whole->skipped[0],
+                       "ckpt-000000000300.binpb: its sidecar "
+                       "ckpt-000000000300.binpb.sidecar.binpb is missing"))
+      << whole->skipped[0];
+  EXPECT_TRUE(Contains(whole->skipped[1], "ckpt-000000000200.binpb.sidecar.binpb is damaged"))
+      << whole->skipped[1];
+  std::filesystem::remove_all(dir);
+}
+
+TEST(LearnerCheckpointTest, ASidecarOfAnotherCheckpointIsNotWhole) {
+  const auto dir = TempDir("swapped");
+  WriteCheckpoints(dir);
+  std::filesystem::copy_file(CheckpointPathsFor(dir, 200).sidecar, CheckpointPathsFor(dir, 300).sidecar,
+                             std::filesystem::copy_options::overwrite_existing);
+  auto whole = NewestWholeCheckpoint(dir);
+  ASSERT_TRUE(whole.ok());
+  EXPECT_EQ(whole->checkpoint, CheckpointPathsFor(dir, 200).checkpoint);
+  ASSERT_EQ(whole->skipped.size(), 1u);
+  EXPECT_TRUE(Contains(whole->skipped[0], "is of another checkpoint (200 updates, the checkpoint 300)"))
+      << whole->skipped[0];
+  std::filesystem::remove_all(dir);
+}
+
+TEST(LearnerCheckpointTest, WhenEveryCheckpointIsDamagedTheErrorNamesEachAndWhy) {
+  const auto dir = TempDir("all");
+  WriteCheckpoints(dir);
+  FlipEightBytesInTheMiddle(CheckpointPathsFor(dir, 300).checkpoint);
+  TruncateToAThird(CheckpointPathsFor(dir, 200).checkpoint);
+  std::filesystem::remove(CheckpointPathsFor(dir, 100).sidecar);
+  auto whole = NewestWholeCheckpoint(dir);
+  ASSERT_EQ(whole.status().code(), StatusCode::kDataLoss);
+  const std::string& message = whole.status().message();
+  EXPECT_TRUE(Contains(message, "no whole checkpoint in " + dir.string() + " (each of the 3 is damaged)"))
+      << message;
+  EXPECT_TRUE(Contains(message, "ckpt-000000000300.binpb is damaged: checksum mismatch")) << message;
+  EXPECT_TRUE(Contains(message, "ckpt-000000000200.binpb is damaged: the file holds")) << message;
+  EXPECT_TRUE(Contains(message, "ckpt-000000000100.binpb: its sidecar")) << message;
+  EXPECT_EQ(NewestWholeCheckpoint(TempDir("none")).status().code(), StatusCode::kNotFound);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(LearnerCheckpointTest, ACheckpointOfTheFormatBeforeChecksumsIsStillRead) {
+  const auto dir = TempDir("legacy");
+  checkpoint::Checkpoint ckpt;
+  ckpt.set_format_version(kCheckpointFormatVersion);
+  ckpt.mutable_counters()->set_updates(7);
+  WriteBytes(dir / "ckpt-000000000007.binpb", ckpt.SerializeAsString());
+  checkpoint::Checkpoint read;
+  bool verified = true;
+  ASSERT_TRUE(ReadProtoFile(dir / "ckpt-000000000007.binpb", &read, &verified).ok());
+  EXPECT_EQ(read.counters().updates(), 7);
+  EXPECT_FALSE(verified);
   std::filesystem::remove_all(dir);
 }
 

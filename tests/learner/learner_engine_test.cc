@@ -245,8 +245,9 @@ TEST(LearnerEngineTest, RequestsEvalRoundsOnScheduleWithAPinnedVersionAndAggrega
   ASSERT_EQ(eval.size(), 2u);
   EXPECT_EQ(eval[0],
             "round,global_episode,version,episodes,mean_return,ci95,stddev,stable_fraction,mean_length,"
-            "final_test,phase");
+            "final_test,phase,weights_episode");
   EXPECT_EQ(eval[1].substr(0, 14), "1,4,1,3,20,24.");  // ci95 = 4.303 * 10 / sqrt(3) = 24.84
+  EXPECT_EQ(eval[1].substr(eval[1].size() - 6), ",0,0,0") << "periodic, phase 0, version 1 of episode 0";
   const auto trajectories = ReadLines(run_dir / "trajectories" / "round_1.csv");
   EXPECT_EQ(trajectories.size(), 1u + 2u * 5u);  // header + trajectories_to_keep (2) paths of 5 steps
   engine.reset();
@@ -289,23 +290,29 @@ TEST(LearnerEngineTest, PausesTrainingForTheFinalTestBeforeTheMalfunction) {
 TEST(LearnerEngineTest, KeepsThePolicyOfEachPhasesFinalTestBesideThePrunedCheckpoints) {
   const auto run_dir = TempRunDir("phase_policy");
   auto engine = MakeEngine(FinalTestThenMalfunctionAtEpisode5(), run_dir);
-  ASSERT_TRUE(engine->MaybeWeights());
+  const auto first = engine->MaybeWeights();
+  ASSERT_TRUE(first);
   const auto stream = MakeStream(engine->config_hash(), 12, 3);  // 300 env steps and 2 training episodes
   Feed(*engine, stream, 0, stream.size());
   for (int e = 2; e < 5; ++e) ASSERT_TRUE(engine->OnEpisode(MakeTrainReport(0, 1.0f)));
   ASSERT_TRUE(engine->Stats().training_paused);  // the end-of-phase test is queued
+  ASSERT_EQ(engine->ControlState().eval_request().pinned_version(), 1u);
   ASSERT_TRUE(engine->MaybeCheckpoint().ok());
   const std::filesystem::path policy_file = run_dir / "checkpoints" / "phase-0-final.binpb";
   checkpoint::Checkpoint policy;
   ASSERT_TRUE(ReadProtoFile(policy_file, &policy).ok()) << policy_file;
   EXPECT_EQ(policy.schedule().phase(), 0);
   EXPECT_TRUE(policy.schedule().malfunctions_in_force().empty());
+  // The tested policy is version 1, the one the test is pinned to, although the networks moved on since.
+  EXPECT_EQ(policy.weights_version(), 1u);
   ASSERT_EQ(policy.agents_size(), int(engine->team().size()));
   for (int j = 0; j < policy.agents_size(); ++j) {
-    const auto& tested = engine->team()[j].prediction.network().parameters();
+    const std::vector<float>& tested = first->agents()[j].values();
     const auto& kept = policy.agents(j).prediction();
-    ASSERT_EQ(kept.size(), tested.size());
-    EXPECT_TRUE(std::equal(kept.begin(), kept.end(), tested.data())) << "agent " << j;
+    ASSERT_EQ(size_t(kept.size()), tested.size());
+    EXPECT_TRUE(std::equal(kept.begin(), kept.end(), tested.begin())) << "agent " << j;
+    const auto& now = engine->team()[j].prediction.network().parameters();
+    EXPECT_FALSE(std::equal(kept.begin(), kept.end(), now.data())) << "agent " << j << ": no update ran";
   }
   // Written once per phase, and invisible to resuming and pruning: those see ckpt-*.binpb only.
   std::filesystem::remove(policy_file);
@@ -317,6 +324,131 @@ TEST(LearnerEngineTest, KeepsThePolicyOfEachPhasesFinalTestBesideThePrunedCheckp
   ASSERT_TRUE(PruneCheckpoints(run_dir / "checkpoints", 1).ok());
   EXPECT_TRUE(std::filesystem::exists(policy_file));
   EXPECT_EQ(LatestCheckpoint(run_dir / "checkpoints").value(), *written);
+  std::filesystem::remove_all(run_dir);
+}
+
+// Issue 22: the phase policy file was written a version or two after the one its final test measured,
+// because updates (and publications) go on during the test from the data already inserted.
+TEST(LearnerEngineTest, ThePhasePolicyFileIsTheVersionItsFinalTestIsPinnedToWhateverIsPublishedMeanwhile) {
+  const auto run_dir = TempRunDir("phase_policy_version");
+  auto config = FinalTestThenMalfunctionAtEpisode5();
+  config.mutable_evaluation()->set_stalled_round_timeout_s(10);
+  auto engine = MakeEngine(config, run_dir);
+  ASSERT_TRUE(engine->MaybeWeights());
+  Rng rng(7);
+  uint64_t sequence = 0;
+  auto publish_next = [&] {  // 5 updates, then the next version
+    for (int b = 0; b < 5; ++b) {
+      const int steps = sequence == 0 ? 140 : 10;  // the first past the warm-up
+      EXPECT_EQ(engine->Ingest(MakeBatch(engine->config_hash(), 0, sequence++, steps, rng)), std::nullopt);
+    }
+    return engine->MaybeWeights();
+  };
+  ASSERT_TRUE(publish_next());  // version 2
+  for (int e = 0; e < 5; ++e) ASSERT_TRUE(engine->OnEpisode(MakeTrainReport(0, 1.0f)));
+  const EvalRequest test = engine->ControlState().eval_request();
+  ASSERT_EQ(test.pinned_version(), 2u);
+  const auto v3 = publish_next();  // published while the test runs
+  ASSERT_TRUE(v3);
+  ASSERT_EQ(v3->version(), 3u);
+  ASSERT_TRUE(engine->MaybeCheckpoint().ok());
+  const std::filesystem::path policy_file = run_dir / "checkpoints" / "phase-0-final.binpb";
+  checkpoint::Checkpoint policy;
+  ASSERT_TRUE(ReadProtoFile(policy_file, &policy).ok());
+  EXPECT_EQ(policy.weights_version(), test.pinned_version());
+  EXPECT_FALSE(std::equal(policy.agents(0).prediction().begin(), policy.agents(0).prediction().end(),
+                          v3->agents()[0].values().begin()));
+
+  // Nobody runs it: issued again with version 3, and the file follows it.
+  const auto t0 = std::chrono::steady_clock::now();
+  EXPECT_FALSE(engine->ReissueStalledEvalRound(t0));
+  ASSERT_TRUE(engine->ReissueStalledEvalRound(t0 + std::chrono::seconds(11)));
+  const EvalRequest again = engine->ControlState().eval_request();
+  ASSERT_EQ(again.pinned_version(), 3u);
+  ASSERT_TRUE(engine->MaybeCheckpoint().ok());
+  ASSERT_TRUE(ReadProtoFile(policy_file, &policy).ok());
+  EXPECT_EQ(policy.weights_version(), 3u);
+  for (int j = 0; j < policy.agents_size(); ++j) {
+    EXPECT_TRUE(std::equal(policy.agents(j).prediction().begin(), policy.agents(j).prediction().end(),
+                           v3->agents()[j].values().begin()))
+        << "agent " << j;
+  }
+  // The test's result is version 3's; the phase then ends.
+  ASSERT_TRUE(engine->OnEpisode(MakeEvalReport(again.round_id(), 3, 5.0f, false)));
+  ASSERT_TRUE(engine->OnEpisode(MakeEvalReport(again.round_id(), 3, 7.0f, false)));
+  EXPECT_EQ(engine->Stats().final_tests_done, 1);
+  EXPECT_EQ(engine->Stats().last_eval->request.pinned_version, 3u);
+  engine.reset();
+  std::filesystem::remove_all(run_dir);
+}
+
+// Issue 22: a round pinned to a version the eval actor never received (rqf/params keeps only the last
+// sample) stalled, was issued again with much newer weights and was filed under its old episode without
+// a word. Now rounds are pinned to a version the eval actors report holding, and a re-issued round keeps
+// its episode and says which episode its new weights are of.
+TEST(LearnerEngineTest, AStalledRoundIsIssuedAgainAndEvalCsvSaysWhichEpisodesWeightsItMeasured) {
+  const auto run_dir = TempRunDir("eval_stall");
+  auto config = SmallConfig();  // a round of 3 episodes every 4 training episodes, publish every 5 updates
+  config.mutable_evaluation()->set_stalled_round_timeout_s(10);
+  auto engine = MakeEngine(config, run_dir);
+  ASSERT_TRUE(engine->MaybeWeights());  // version 1 at episode 0
+  Rng rng(5);
+  uint64_t sequence = 0;
+  auto publish_next = [&] {
+    for (int b = 0; b < 5; ++b) {
+      const int steps = sequence == 0 ? 140 : 10;  // the first past the warm-up
+      EXPECT_EQ(engine->Ingest(MakeBatch(engine->config_hash(), 0, sequence++, steps, rng)), std::nullopt);
+    }
+    const auto params = engine->MaybeWeights();
+    EXPECT_TRUE(params);
+    return params ? params->version() : 0;
+  };
+  for (int e = 0; e < 4; ++e) ASSERT_TRUE(engine->OnEpisode(MakeTrainReport(0, 1.0f)));
+  const EvalRequest stalled = engine->ControlState().eval_request();
+  ASSERT_EQ(stalled.round_id(), 1u);
+  ASSERT_EQ(stalled.pinned_version(), 1u);
+  // Training goes on; versions 2 and 3 are published at episodes 5 and 6; nobody runs round 1.
+  ASSERT_TRUE(engine->OnEpisode(MakeTrainReport(0, 1.0f)));
+  ASSERT_EQ(publish_next(), 2u);
+  ASSERT_TRUE(engine->OnEpisode(MakeTrainReport(0, 1.0f)));
+  ASSERT_EQ(publish_next(), 3u);
+  const auto t0 = std::chrono::steady_clock::now();
+  EXPECT_FALSE(engine->ReissueStalledEvalRound(t0));
+  EXPECT_FALSE(engine->ReissueStalledEvalRound(t0 + std::chrono::seconds(9)));
+  // The eval actor says it holds version 2 (it missed 3): the round is issued again with version 2.
+  engine->OnEvalActorVersion(0, 2, t0);
+  ASSERT_TRUE(engine->ReissueStalledEvalRound(t0 + std::chrono::seconds(11)));
+  const EvalRequest again = engine->ControlState().eval_request();
+  EXPECT_EQ(again.round_id(), 2u);
+  EXPECT_EQ(again.pinned_version(), 2u);
+  for (int e = 0; e < 3; ++e) ASSERT_TRUE(engine->OnEpisode(MakeEvalReport(2, 2, 10.0f * float(e), false)));
+  EXPECT_EQ(engine->Stats().eval_rounds_done, 1);
+
+  // The next round (due at episode 8) is pinned to version 2 too, which the eval actor holds, not 3.
+  ASSERT_TRUE(engine->OnEpisode(MakeTrainReport(0, 1.0f)));
+  ASSERT_TRUE(engine->OnEpisode(MakeTrainReport(0, 1.0f)));
+  const EvalRequest next = engine->ControlState().eval_request();
+  EXPECT_EQ(next.round_id(), 3u);
+  EXPECT_EQ(next.pinned_version(), 2u);
+  for (int e = 0; e < 3; ++e) ASSERT_TRUE(engine->OnEpisode(MakeEvalReport(3, 2, 1.0f, false)));
+  // A reported version that 8 or more newer ones have followed may be gone from the eval actor: the next round
+  // (due at episode 12) takes the newest published.
+  for (int v = 4; v <= 10; ++v) ASSERT_EQ(publish_next(), uint64_t(v));
+  for (int e = 0; e < 4; ++e) ASSERT_TRUE(engine->OnEpisode(MakeTrainReport(0, 1.0f)));
+  const EvalRequest late = engine->ControlState().eval_request();
+  EXPECT_EQ(late.round_id(), 4u);
+  EXPECT_EQ(late.pinned_version(), 10u);
+
+  ASSERT_TRUE(engine->FlushMetrics().ok());
+  const auto eval = ReadLines(run_dir / "eval.csv");
+  ASSERT_EQ(eval.size(), 3u);
+  EXPECT_EQ(eval[0].substr(eval[0].size() - 22), ",phase,weights_episode");
+  // round 2 (the re-issue of round 1): filed at episode 4, version 2, whose weights are of episode 5.
+  EXPECT_EQ(eval[1].substr(0, 6), "2,4,2,");
+  EXPECT_EQ(eval[1].substr(eval[1].size() - 2), ",5");
+  EXPECT_EQ(eval[2].substr(0, 6), "3,8,2,");
+  EXPECT_EQ(eval[2].substr(eval[2].size() - 2), ",5");
+  engine.reset();
   std::filesystem::remove_all(run_dir);
 }
 

@@ -27,6 +27,7 @@
 #include "common/config/config_hash.h"
 #include "common/config/config_loader.h"
 #include "common/rng.h"
+#include "common/transport/heartbeat.h"
 #include "common/transport/participant.h"
 #include "common/transport/reader.h"
 #include "common/transport/writer.h"
@@ -166,7 +167,16 @@ EpisodeReport MakeReport(const std::string& run_id, uint32_t actor, uint8_t role
 }
 
 // The actors of the run, played by this test: two train actors (ids 0 and 1) that send while their
-// cumulative sent env steps are below their credit, and an eval actor that answers each eval request.
+// cumulative sent env steps are below their credit, and an eval actor that answers each eval request. The
+// train actors keep the credit as actor/actor_worker.cc does (learner/learner_engine.h, ControlState): each
+// batch carries env_steps_before, each actor's heartbeat carries its count of env steps sent, and at a new
+// learner the count is rebased to env_steps_received + env_steps_lost. Without the heartbeat, batches lost at
+// the tail of the stream stay uncounted for good: the learner's control can reach the actors before its
+// transitions reader has matched their writer, and what is written then never arrives (after a kill, once
+// DDS forgot the dead reader, writes succeed with nobody to receive them); once such batches use up the
+// warm-up credit the actors are throttled and the learner, having received nothing, grants no more (seen
+// after a resume: sent 250, received 150, allowed 250 per actor for 120 s). The actors also wait for a
+// matched reader before writing, which keeps that loss out of a run's first start.
 class FakeActors {
  public:
   explicit FakeActors(const transport::ParticipantOptions& options) {
@@ -175,6 +185,7 @@ class FakeActors {
     EXPECT_TRUE(transport::Writer<EpisodeReport>::Create(*participant_, &episodes_).ok());
     EXPECT_TRUE(transport::Reader<Control>::Create(*participant_, &control_reader_).ok());
     EXPECT_TRUE(transport::Reader<Params>::Create(*participant_, &params_reader_).ok());
+    EXPECT_TRUE(HeartbeatWriter::Create(*participant_, &status_writer_).ok());
   }
 
   // Steps the actors until the control state says stop, `until` returns true, or `deadline`. Returns
@@ -190,6 +201,7 @@ class FakeActors {
           OnNewLearner(controls.back());
         control_writer_ = metas.back().writer_id;
         control_ = controls.back();
+        last_control_at_ = Clock::now();
         ++controls_received_;
         if (control_->stop()) stop_seen_ = true;
       }
@@ -202,11 +214,39 @@ class FakeActors {
       }
       if (stop_seen_ || until()) return true;
       if (!control_ || versions_.empty()) continue;
+      // A sample written while no reader is matched reaches no later reader (common/transport/writer.h):
+      // the learner's control can arrive before its readers have matched these writers.
+      if (transitions_->MatchedReaders() < 1 || episodes_->MatchedReaders() < 1) {
+        std::this_thread::sleep_for(milliseconds(1));
+        continue;
+      }
       bool sent = ServeEval();
       for (uint32_t id : {0u, 1u}) sent |= StepTrainActor(id);
+      MaybeSendHeartbeats();
       if (!sent) std::this_thread::sleep_for(milliseconds(1));
     }
+    std::printf("%s\n", Describe().c_str());
     return false;
+  }
+
+  // The actors' view at a deadline: what the test needs to tell a stall of the credit from one of DDS.
+  std::string Describe() const {
+    std::ostringstream out;
+    out << "[ FAKE ACTORS ] controls received " << controls_received_ << " (last "
+        << (control_ ? std::chrono::duration_cast<milliseconds>(Clock::now() - last_control_at_).count() : -1)
+        << " ms ago, writer " << control_writer_ << "), new learners seen " << new_learners_seen_
+        << ", batches sent " << batches_sent_ << ", last version " << (versions_.empty() ? 0 : versions_.back());
+    if (control_) {
+      out << ", control: episodes " << control_->global_episodes() << ", rate limited " << control_->rate_limited()
+          << ", eval round " << control_->eval_request().round_id();
+      for (const InsertCredit& credit : control_->insert_credit()) {
+        const auto it = actors_.find(credit.actor_id());
+        out << "; actor " << credit.actor_id() << " sent " << (it == actors_.end() ? 0 : it->second.sent_steps)
+            << " received " << credit.env_steps_received() << " lost " << credit.env_steps_lost() << " allowed "
+            << credit.env_steps_allowed();
+      }
+    }
+    return out.str();
   }
 
   int64_t env_steps_sent() const { return steps_sent_total_; }
@@ -239,14 +279,35 @@ class FakeActors {
   void OnNewLearner(const Control& control) {
     ++new_learners_seen_;
     rounds_served_.clear();
-    for (auto& [id, actor] : actors_) actor.sent_steps = ReceivedFor(control, id);
+    for (auto& [id, actor] : actors_) actor.sent_steps = AccountedFor(control, id);
   }
 
-  static uint64_t ReceivedFor(const Control& control, uint32_t id) {
+  // What the learner counts the actor's credit against: received or counted lost.
+  static uint64_t AccountedFor(const Control& control, uint32_t id) {
     for (const InsertCredit& credit : control.insert_credit()) {
-      if (credit.actor_id() == id) return credit.env_steps_received();
+      if (credit.actor_id() == id) return credit.env_steps_received() + credit.env_steps_lost();
     }
     return 0;
+  }
+
+  // Each train actor's count of env steps sent, as the real actors' heartbeats carry it (every 200 ms): the
+  // learner counts what of it has not arrived after its grace as lost, and the credit goes on.
+  void MaybeSendHeartbeats() {
+    const auto now = Clock::now();
+    if (now - last_heartbeat_ < milliseconds(200)) return;
+    last_heartbeat_ = now;
+    for (uint32_t id : {0u, 1u}) {
+      Heartbeat beat;
+      beat.run_id = control_->run_id();
+      beat.process_kind = uint8_t(ProcessKind::kTrainActor);
+      beat.id = id;
+      beat.host = "learner_process_test";
+      beat.pid = int32_t(getpid());
+      beat.state = uint8_t(ProcessState::kRunning);
+      beat.last_version_seen = versions_.back();
+      beat.env_steps_sent = actors_[id].sent_steps;
+      (void)status_writer_->Write(beat);  // best effort, as the actors' heartbeats
+    }
   }
 
   static uint64_t AllowedFor(const Control& control, uint32_t id) {
@@ -261,8 +322,9 @@ class FakeActors {
     TrainActor& actor = actors_[id];
     if (actor.sent_steps >= AllowedFor(*control_, id)) return false;  // throttled
     const bool ends_episode = actor.steps_in_episode + kStepsPerBatch >= kEpisodeSteps;
-    const TransitionBatch batch = MakeValidBatch(control_->run_id(), control_->config_hash(), id,
-                                                 actor.sequence, versions_.back(), ends_episode, rng_);
+    TransitionBatch batch = MakeValidBatch(control_->run_id(), control_->config_hash(), id, actor.sequence,
+                                           versions_.back(), ends_episode, rng_);
+    batch.env_steps_before(actor.sent_steps);
     // Long enough for DDS to forget a killed learner's reader (5 s lease), which holds writes until then.
     const transport::TransportStatus status = transitions_->Write(batch, seconds(15));
     EXPECT_TRUE(status.ok()) << status.ToString();
@@ -304,9 +366,12 @@ class FakeActors {
   std::unique_ptr<transport::Writer<EpisodeReport>> episodes_;
   std::unique_ptr<transport::Reader<Control>> control_reader_;
   std::unique_ptr<transport::Reader<Params>> params_reader_;
+  std::unique_ptr<HeartbeatWriter> status_writer_;
+  Clock::time_point last_heartbeat_;
   Rng rng_{42};
   std::optional<Control> control_;
   std::string control_writer_;
+  Clock::time_point last_control_at_;
   int64_t controls_received_ = 0;
   bool stop_seen_ = false;
   std::vector<uint64_t> versions_;

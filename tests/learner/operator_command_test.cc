@@ -91,11 +91,12 @@ TEST(OperatorCommandTest, TheLedgerKeepsTheNewestReplies) {
     CommandReply reply;
     reply.command_id(id);
     reply.message(std::string("reply ") + id);
-    ledger.Remember(reply);
+    ledger.Remember(reply, /*request=*/"status");
   }
   EXPECT_EQ(ledger.Find("a"), nullptr);
   ASSERT_NE(ledger.Find("c"), nullptr);
-  EXPECT_EQ(ledger.Find("c")->message(), "reply c");
+  EXPECT_EQ(ledger.Find("c")->reply.message(), "reply c");
+  EXPECT_EQ(ledger.Find("c")->request, "status");
 }
 
 class EngineCommandTest : public ::testing::Test {
@@ -154,6 +155,24 @@ TEST_F(EngineCommandTest, AMalfunctionReachesTheControlStateOnceAndARepairEndsIt
       << events[1];
   EXPECT_NE(events[2].find(",duplicate,"), std::string::npos) << events[2];
   EXPECT_NE(events[3].find("repair agent 1,applied"), std::string::npos) << events[3];
+}
+
+TEST_F(EngineCommandTest, ACommandIdReusedForAnotherCommandIsRejectedNotTakenForARepeat) {
+  ASSERT_EQ(engine_->ApplyCommand(Command(kCommandPause, "same")).result(), kReplyApplied);
+  const CommandReply resume = engine_->ApplyCommand(Command(kCommandResume, "same"));
+  EXPECT_EQ(resume.result(), kReplyRejected);
+  EXPECT_NE(resume.message().find("already used for another command ('pause')"), std::string::npos)
+      << resume.message();
+  EXPECT_TRUE(engine_->Stats().operator_paused);  // nothing applied: the operator must resend with a new id
+  EXPECT_EQ(engine_->ApplyCommand(Command(kCommandResume, "other")).result(), kReplyApplied);
+  EXPECT_FALSE(engine_->Stats().operator_paused);
+}
+
+TEST_F(EngineCommandTest, ARepairOfALegThatIsNotBrokenIsRejectedAndStartsNoPhase) {
+  const CommandReply reply = engine_->ApplyCommand(Command(kCommandRepair, "r1", 2));
+  EXPECT_EQ(reply.result(), kReplyRejected);
+  EXPECT_NE(reply.message().find("agent 2 is not broken"), std::string::npos) << reply.message();
+  EXPECT_EQ(engine_->Stats().phase, 0);
 }
 
 TEST_F(EngineCommandTest, AGraphCommandChangesTheTeamWeights) {

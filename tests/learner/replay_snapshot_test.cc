@@ -49,6 +49,31 @@ TEST(ReplaySnapshotTest, RestoresTheSameContentsAndSampling) {
   std::filesystem::remove(path);
 }
 
+TEST(ReplaySnapshotTest, KeepsTheEpisodeLinksOfNStepReturns) {
+  const auto path = TempFile("n_step");
+  ReplayBuffer original(/*capacity=*/50, kShape);
+  // One long episode: step t's next observations are step t + 1's observations, each step the predecessor's
+  // successor.
+  int64_t previous = -1;
+  for (int t = 0; t < 70; ++t) {
+    previous = original.Insert(Matrix<float>::Constant(3, 2, float(t)), Matrix<float>::Zero(2, 2), 1.0f,
+                               /*terminal=*/false, Matrix<float>::Constant(3, 2, float(t + 1)), previous);
+  }
+  ASSERT_TRUE(ReplaySnapshot::Write(original, path).ok());
+  ReplayBuffer restored(50, kShape);
+  ASSERT_TRUE(ReplaySnapshot::Read(path, &restored).ok());
+  Rng a(4), b(4);
+  JointBatch<float> x, y;
+  const NStepReturns three{.n = 3, .gamma = 1.0};
+  original.Sample(64, a, &x, three);
+  restored.Sample(64, b, &y, three);
+  EXPECT_TRUE(x.rewards == y.rewards);
+  EXPECT_TRUE(x.bootstrap_discounts == y.bootstrap_discounts);
+  EXPECT_TRUE(x.next_observations[0] == y.next_observations[0]);
+  EXPECT_GT(y.rewards.maxCoeff(), 2.5f);  // some three-step returns were composed after the restore
+  std::filesystem::remove(path);
+}
+
 TEST(ReplaySnapshotTest, RefusesAnotherCapacityOrShape) {
   const auto path = TempFile("shape");
   ReplayBuffer original(50, kShape);

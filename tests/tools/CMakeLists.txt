@@ -2,8 +2,11 @@
 # The Python tests run with Debian's python3 (numpy, matplotlib, onnx and torch from deploy/setup.sh), not a
 # python3 that PATH may put first.
 set(RQF_PYTHON /usr/bin/python3 CACHE FILEPATH "Python 3 with numpy, matplotlib, onnx and torch (Debian's)")
-foreach(dir ctl detect experiment export launch record render replay report train)
+foreach(dir ctl detect experiment export launch probe record render replay report train)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()
 endforeach()
+if(RQF_BENCHMARKS AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)  # rqf-bench-run's smoke test
+  add_subdirectory(bench)
+endif()

@@ -2,3 +2,4 @@
 include(${CMAKE_CURRENT_SOURCE_DIR}/bench_learner.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/bench_env.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/bench_system.cmake OPTIONAL)
+include(${CMAKE_CURRENT_SOURCE_DIR}/bench_run.cmake OPTIONAL)

@@ -186,6 +186,7 @@ ReturnEstimate RandomPolicyReturn(AntEnv& env, int episodes, Rng& rng) {
 int Main(int argc, char** argv) {
   Options o;
   CLI::App app{"rqf-bench-env: Ant 4x2 env steps/s on one thread vs the raw physics bound"};
+  app.option_defaults()->always_capture_default();  // --help shows every option's default
   app.add_option("--steps", o.steps, "env steps per timed run")->check(CLI::PositiveNumber);
   app.add_option("--repeats", o.repeats, "timed runs per measurement (the median is reported)")
       ->check(CLI::PositiveNumber);

@@ -338,6 +338,7 @@ Status Run(const Options& o) {
 
 int main(int argc, char** argv) {
   CLI::App app{"rqf-bench-system: end-to-end throughput and weights latency, DDS processes against in-process"};
+  app.option_defaults()->always_capture_default();  // --help shows every option's default
   rqf::Options o;
   app.add_option("--actors", o.actors, "Train actor counts to measure")->capture_default_str();
   app.add_option("--repeats", o.repeats, "Runs per actor count and mode (the median is reported)")

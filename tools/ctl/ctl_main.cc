@@ -239,7 +239,7 @@ int main(int argc, char** argv) {
   CLI::App app{"rqf-ctl: live control of a running learner over DDS (status, malfunction, repair, graph, checkpoint, "
                "pause, resume, stop)"};
   Flags flags;
-  rqf::transport::AddParticipantFlags(&app, &flags.dds);
+  rqf::transport::AddParticipantFlags(&app, &flags.dds, rqf::transport::DdsFlagDefaults::kRunDirEndpoint);
   app.add_option("--run-dir", flags.run_dir, "The run's directory (its run id and the learner's DDS endpoint)");
   app.add_option("--run-id", flags.run_id, "The run's id (default: --run-dir's, else the learner's control state's)");
   app.add_option("--timeout-s", flags.timeout_s, "How long to wait for the learner's reply")

@@ -9,9 +9,10 @@
 // detector was fed (every case to its end), for offline work on the detector's statistics
 // (tools/detect/response_error.py).
 //
-//   rqf-detect-eval --checkpoint runs/X/checkpoints/ckpt-00010000.pb [--before 400] [--after 100]
+//   rqf-detect-eval --checkpoint runs/X/checkpoints/ckpt-000000010000.binpb [--before 400] [--after 100]
 //                   [--healthy 10000] [--epsilon 0.05] [--seed 1]
 //   rqf-detect-eval --run-dir runs/X   (its newest checkpoint) [--modes noisy:0.3 ...] [--transitions FILE.csv]
+//                   [--log-level warn]
 //
 // Exit codes: 0 measured (whatever the numbers); 2 usage or an unreadable checkpoint; 1 a runtime failure.
 #include <CLI/CLI.hpp>
@@ -28,6 +29,7 @@
 
 #include "actor/acting_policy.h"
 #include "common/atomic_file.h"
+#include "common/process/logging.h"
 #include "actor/actor_worker.h"
 #include "actor/ant_env.h"
 #include "actor/ant_model.h"
@@ -299,19 +301,29 @@ Status Main(const Options& o) {
 int main(int argc, char** argv) {
   rqf::Options o;
   CLI::App app{"rqf-detect-eval: the malfunction detector on Ant episodes of a checkpoint's policy"};
-  auto* checkpoint = app.add_option("--checkpoint", o.checkpoint, "A learner checkpoint (checkpoints/*.pb)");
+  std::string log_level = "info";
+  auto* checkpoint =
+      app.add_option("--checkpoint", o.checkpoint, "A learner checkpoint (checkpoints/ckpt-*.binpb, phase-*.binpb)");
   app.add_option("--run-dir", o.run_dir, "A run directory: its newest checkpoint")->excludes(checkpoint);
-  app.add_option("--before", o.before, "Healthy episodes before each malfunction")->check(CLI::Range(1, 1000000));
-  app.add_option("--after", o.after, "Episodes after it in which a detection counts")->check(CLI::Range(1, 1000000));
+  app.add_option("--before", o.before, "Healthy episodes before each malfunction")
+      ->check(CLI::Range(1, 1000000))
+      ->capture_default_str();
+  app.add_option("--after", o.after, "Episodes after it in which a detection counts")
+      ->check(CLI::Range(1, 1000000))
+      ->capture_default_str();
   app.add_option("--healthy", o.healthy, "Episodes of a healthy run, for the false alarms")
-      ->check(CLI::Range(0, 10000000));
-  app.add_option("--epsilon", o.epsilon, "The actors' epsilon")->check(CLI::Range(0.0, 1.0));
-  app.add_option("--seed", o.seed, "Seed of the environments and the exploration");
+      ->check(CLI::Range(0, 10000000))
+      ->capture_default_str();
+  app.add_option("--epsilon", o.epsilon, "The actors' epsilon")->check(CLI::Range(0.0, 1.0))->capture_default_str();
+  app.add_option("--seed", o.seed, "Seed of the environments and the exploration")->capture_default_str();
   app.add_option("--modes", o.modes, "The malfunction modes to measure (default: all four)")
       ->check(CLI::IsMember({"zero_action", "locked_joint", "inverted", "noisy:0.3"}));
   app.add_option("--transitions", o.transitions,
                  "Also write every transition fed to the detectors to this CSV (one row per agent and step; "
                  "each case then runs all its --after episodes)");
+  app.add_option("--log-level", log_level, "trace, debug, info, warn, error, critical or off")
+      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}))
+      ->capture_default_str();
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -321,6 +333,7 @@ int main(int argc, char** argv) {
     fmt::print(stderr, "rqf-detect-eval: give --checkpoint FILE or --run-dir DIR\n");
     return 2;
   }
+  rqf::SetUpProcessLogging("rqf-detect-eval", spdlog::level::from_str(log_level));
   try {
     const rqf::Status status = rqf::Main(o);
     if (!status.ok()) {

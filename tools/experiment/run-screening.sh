@@ -9,9 +9,11 @@
 #   tools/experiment/run-screening.sh [--build build] [--root runs/screen] [--seed 1] [--parallel 1]
 #                                     [--mode inprocess|dds] [--episodes N] [VARIANT...]
 #
-# A DDS run's directory is NAME-dds-seedK; --episodes shortens the screening (total_training_episodes).
+# A DDS run's directory is NAME-dds-seedK; --episodes sets total_training_episodes (the learning-strength
+# screening, the str_* and iqf_str_* variants: --episodes 5000, the scaled schedule's first phase).
 #
-# Then: build/tools/report/rqf-ablation-table --run NAME=runs/screen/NAME-seed1 ... --out table.md
+# Then: build/tools/report/rqf-ablation-table --run NAME=runs/screen/NAME-seed1 ... --out table.md, or for the
+# strength screening build/tools/report/rqf-strength-table --run LABEL=DIR ... (stable fraction, return, speed)
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 
@@ -25,7 +27,7 @@ while [ $# -gt 0 ]; do
     --parallel) parallel=$2; shift 2 ;;
     --mode) mode=$2; shift 2 ;;
     --episodes) episodes=$2; shift 2 ;;
-    -h|--help) sed -n 2,13p "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n 2,16p "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     -*) echo "run-screening: unknown flag $1" >&2; exit 2 ;;
     *) chosen+=("$1"); shift ;;
   esac
@@ -53,6 +55,37 @@ declare -A variants=(
   [huber_double_gamma095]="learner.loss=HUBER learner.target=DOUBLE learner.gamma=0.95"
   [iqf]="learner.algorithm=IQF"          # the reference: IQF in the same screening conditions
   [iqf_huber]="learner.algorithm=IQF learner.loss=HUBER"
+  # The learning-strength screening (docs/RESULTS.md, "Learning strength"), run with --episodes 5000 (the scaled
+  # schedule's first phase): every setting twice, RQF (name) and IQF (iqf_name), one factor at a time from
+  # the best so far. r001 = learner.reward_scale 0.01 (a flip's -100 becomes a TD error of about 1).
+  [str_stable]="learner.loss=HUBER learner.gamma=0.95"
+  [iqf_str_stable]="learner.algorithm=IQF learner.loss=HUBER learner.gamma=0.95"
+  [str_huber_r001]="learner.loss=HUBER learner.reward_scale=0.01"
+  [iqf_str_huber_r001]="learner.algorithm=IQF learner.loss=HUBER learner.reward_scale=0.01"
+  [str_huber_r01]="learner.loss=HUBER learner.reward_scale=0.1"
+  [iqf_str_huber_r01]="learner.algorithm=IQF learner.loss=HUBER learner.reward_scale=0.1"
+  [str_sq_r001]="learner.reward_scale=0.01"
+  [iqf_str_sq_r001]="learner.algorithm=IQF learner.reward_scale=0.01"
+  [str_c025]="learner.team_weight_mean=0.25"
+  [str_c1]="learner.team_weight_mean=1"
+  [str_huber_d10]="learner.loss=HUBER learner.huber_delta=10"
+  [iqf_str_huber_d10]="learner.algorithm=IQF learner.loss=HUBER learner.huber_delta=10"
+  [str_huber_d10_c1]="learner.loss=HUBER learner.huber_delta=10 learner.team_weight_mean=1"
+  [str_huber_d10_c025]="learner.loss=HUBER learner.huber_delta=10 learner.team_weight_mean=0.25"
+  [str_huber_c025]="learner.loss=HUBER learner.gamma=0.95 learner.team_weight_mean=0.25"
+  [str_huber_d10_n3]="learner.loss=HUBER learner.huber_delta=10 learner.n_step=3"
+  [str_huber_d10_c025_n3]="learner.loss=HUBER learner.huber_delta=10 learner.team_weight_mean=0.25 learner.n_step=3"
+  [iqf_str_huber_d10_n3]="learner.algorithm=IQF learner.loss=HUBER learner.huber_delta=10 learner.n_step=3"
+  [str_huber_r001_n3]="learner.loss=HUBER learner.reward_scale=0.01 learner.n_step=3"
+  [iqf_str_huber_r001_n3]="learner.algorithm=IQF learner.loss=HUBER learner.reward_scale=0.01 learner.n_step=3"
+  [str_huber_r001_g095]="learner.loss=HUBER learner.reward_scale=0.01 learner.gamma=0.95"
+  [iqf_str_huber_r001_g095]="learner.algorithm=IQF learner.loss=HUBER learner.reward_scale=0.01 learner.gamma=0.95"
+  [str_huber_r001_tau005]="learner.loss=HUBER learner.reward_scale=0.01 learner.tau=0.005"
+  [iqf_str_huber_r001_tau005]="learner.algorithm=IQF learner.loss=HUBER learner.reward_scale=0.01 learner.tau=0.005"
+  [str_huber_r001_lr1e3]="learner.loss=HUBER learner.reward_scale=0.01 learner.learning_rate=0.001"
+  [iqf_str_huber_r001_lr1e3]="learner.algorithm=IQF learner.loss=HUBER learner.reward_scale=0.01 learner.learning_rate=0.001"
+  [str_huber_r001_upd5]="learner.loss=HUBER learner.reward_scale=0.01 learner.env_steps_per_update=5"
+  [iqf_str_huber_r001_upd5]="learner.algorithm=IQF learner.loss=HUBER learner.reward_scale=0.01 learner.env_steps_per_update=5"
 )
 order=(paper huber double top1pct gradclip10 rewardclip20 invpow5 twinmin invnorm gamma095 huber_double huber_top1pct
        huber_gradclip10 huber_double_gradclip10 huber_twinmin huber_gamma095 huber_lr3e5 huber_double_gamma095 iqf

@@ -7,7 +7,7 @@ if(NOT ONNX_FOUND)
                       "-DRQF_EXPORT=OFF to build without rqf-export")
 endif()
 find_package(ZLIB REQUIRED)
-add_library(rqf_policy_export STATIC policy_onnx.cc policy_probe.cc npz_writer.cc)
+add_library(rqf_policy_export STATIC export_format.cc policy_onnx.cc policy_probe.cc npz_writer.cc)
 target_link_libraries(rqf_policy_export PUBLIC rqf_actor_worker rqf_learner_engine rqf_config onnx onnx_proto
                                                ZLIB::ZLIB)
 target_compile_definitions(rqf_policy_export PRIVATE RQF_VERSION="${PROJECT_VERSION}")

@@ -1,7 +1,7 @@
 // rqf-export: a trained policy out of its checkpoint, for other runtimes and analysis scripts.
 //
 //   rqf-export --checkpoint FILE | --run-dir DIR  --out policy.onnx  [--agent K | --all]
-//   rqf-export ... --format npz --out policy.npz                     (every agent's layers as NumPy arrays)
+//   rqf-export ... --out policy.npz                                  (every agent's layers as NumPy arrays)
 //   rqf-export ... --probe-out probe.csv [--probe-steps 1000] [--seed 1]
 //
 // ONNX (tools/export/policy_onnx.h): one model per agent, observation -> basis coefficients, checked by
@@ -9,6 +9,8 @@
 // NPZ: agent<j>.layer<l>.weight [out, in] and agent<j>.layer<l>.bias [out] (float32, the nn.Linear layout),
 // basis_exponents [K, action_dim] and term_scale [K]; numpy.load reads it. The probe (policy_probe.h) is the
 // C++ policy's output on real observations of the run's environment, to check another runtime against.
+// The format is --format's, else OUT's extension's (.npz -> NPZ, anything else ONNX); a --format that
+// contradicts the extension is a usage error (tools/export/export_format.h).
 //
 // Exit codes: 0 written; 2 usage, or a checkpoint that cannot be read or does not fit its config; 1 a runtime
 // failure (writing a file).
@@ -25,6 +27,7 @@
 #include "common/process/logging.h"
 #include "actor/ant_layout.h"
 #include "learner/learner_checkpoint.h"
+#include "tools/export/export_format.h"
 #include "tools/export/npz_writer.h"
 #include "tools/export/policy_onnx.h"
 #include "tools/export/policy_probe.h"
@@ -33,7 +36,8 @@ namespace rqf {
 namespace {
 
 struct Flags {
-  std::string checkpoint, run_dir, out, format = "onnx", probe_out;
+  std::string checkpoint, run_dir, out, probe_out;
+  ExportFormat format = ExportFormat::kOnnx;  // from --format and --out (ChooseExportFormat)
   int agent = -1;
   bool all = false;
   int64_t probe_steps = 1000;
@@ -106,7 +110,7 @@ Status Main(const Flags& flags) {
   spdlog::info("rqf-export: {} ({} updates, weights version {}, run '{}')", path.string(), ckpt.counters().updates(),
                ckpt.weights_version(), ckpt.run_id());
   if (!flags.out.empty()) {
-    if (flags.format == "npz") {
+    if (flags.format == ExportFormat::kNpz) {
       RQF_RETURN_IF_ERROR(WriteNpz(ckpt, agents, flags.out));
     } else {
       for (int j : agents) {
@@ -141,8 +145,10 @@ int main(int argc, char** argv) {
   auto* checkpoint = app.add_option("--checkpoint", flags.checkpoint, "A learner checkpoint (ckpt-*.binpb)");
   auto* run_dir = app.add_option("--run-dir", flags.run_dir, "A run directory: its newest checkpoint");
   checkpoint->excludes(run_dir);
-  app.add_option("--out", flags.out, "The ONNX (or --format npz) file to write");
-  app.add_option("--format", flags.format, "onnx or npz")->check(CLI::IsMember({"onnx", "npz"}))->capture_default_str();
+  app.add_option("--out", flags.out, "The file to write: ONNX, or NumPy arrays when it ends in .npz");
+  std::string format;
+  app.add_option("--format", format, "onnx or npz (default: from --out's extension, .npz -> npz, else onnx)")
+      ->check(CLI::IsMember({"onnx", "npz"}));
   auto* agent = app.add_option("--agent", flags.agent, "Only this agent")->check(CLI::Range(0, 63));
   auto* all = app.add_flag("--all", flags.all, "Every agent (the default): ONNX gets one file each, OUT.agentK.EXT");
   agent->excludes(all);
@@ -165,6 +171,14 @@ int main(int argc, char** argv) {
   if (flags.out.empty() && flags.probe_out.empty()) {
     fmt::print(stderr, "rqf-export: nothing to write: give --out and/or --probe-out\n");
     return 2;
+  }
+  if (!flags.out.empty()) {
+    const rqf::StatusOr<rqf::ExportFormat> chosen = rqf::ChooseExportFormat(format, flags.out);
+    if (!chosen.ok()) {
+      fmt::print(stderr, "rqf-export: {}\n", chosen.status().message());
+      return 2;
+    }
+    flags.format = *chosen;
   }
   rqf::SetUpProcessLogging("rqf-export", spdlog::level::from_str(log_level));
   const rqf::Status status = rqf::Main(flags);

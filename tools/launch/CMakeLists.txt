@@ -1,5 +1,5 @@
 # rqf-launch: one run on this machine (learner + actors as supervised processes), tools/launch/launcher.h.
-add_library(rqf_launch STATIC managed_process.cc run_progress.cc launcher.cc)
+add_library(rqf_launch STATIC managed_process.cc run_progress.cc stall_watch.cc launcher.cc)
 target_link_libraries(rqf_launch PUBLIC rqf_transport rqf_config rqf_schemas spdlog::spdlog Threads::Threads)
 
 add_executable(rqf-launch launch_main.cc)

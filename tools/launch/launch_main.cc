@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cstdio>
 #include <chrono>
 #include <filesystem>
 #include <string>
@@ -20,6 +21,7 @@
 #include <CLI/CLI.hpp>
 
 #include "common/config/config_flags.h"
+#include "common/thread_pool.h"
 #include "common/config/config_loader.h"
 #include "common/process/executable_dir.h"
 #include "common/process/json_line.h"
@@ -30,6 +32,7 @@
 #include "common/transport/participant_config.h"
 #include "common/transport/participant_flags.h"
 #include "common/transport/process_exit.h"
+#include "common/transport/run_endpoint.h"
 #include "learner/run_identity.h"
 #include "tools/launch/launcher.h"
 
@@ -54,10 +57,12 @@ struct Flags {
   std::string log_level = "info";
   int max_restarts = 5;
   int max_learner_restarts = 3;
-  int update_threads = 1;
+  int update_threads = rqf::DefaultUpdateThreads();
   double progress_period_s = 2;
   bool no_progress = false;
   bool snapshot_replay = false;
+  double stall_warning_s = 60;
+  double stall_restart_s = 300;
 };
 
 // The DDS flags given on the command line, to pass on to every child unchanged.
@@ -97,6 +102,15 @@ rqf::Status RunLaunch(const Flags& flags, const CLI::App& app, rqf::LaunchSummar
     if (!config_flags.config_path.empty() || !config_flags.overrides.empty()) {
       return rqf::InvalidArgumentError("--resume continues the run directory's config: leave out --config and --set");
     }
+    if (rqf::RunIsComplete(flags.run_dir)) {
+      // Starting actors for a run that is over would only rewrite its final checkpoint.
+      spdlog::info("rqf-launch: the run in {} is complete ({}): nothing to resume", flags.run_dir,
+                   (std::filesystem::path(flags.run_dir) / rqf::kRunCompleteFileName).string());
+      std::printf("{\"event\":\"final\",\"run_dir\":\"%s\",\"completed\":true,\"already_complete\":true}\n",
+                  rqf::JsonEscape(flags.run_dir).c_str());
+      std::fflush(stdout);
+      return rqf::Status::Ok();
+    }
     config_flags.config_path = (std::filesystem::path(flags.run_dir) / rqf::kResolvedConfigFileName).string();
   } else if (config_flags.config_path.empty()) {
     return rqf::InvalidArgumentError("--config is required (or --resume --run-dir DIR)");
@@ -119,9 +133,31 @@ rqf::Status RunLaunch(const Flags& flags, const CLI::App& app, rqf::LaunchSummar
   options.progress_period = std::chrono::milliseconds(int64_t(flags.progress_period_s * 1000));
   options.progress_in_place = isatty(STDERR_FILENO) != 0;
   options.show_progress = !flags.no_progress;
+  options.stall_warning = std::chrono::milliseconds(int64_t(flags.stall_warning_s * 1000));
+  options.stall_restart = std::chrono::milliseconds(int64_t(flags.stall_restart_s * 1000));
 
   rqf::transport::ParticipantOptions monitor = rqf::ParticipantOptionsFromConfig(config.transport(), "rqf-launch");
   rqf::transport::OverrideFromGivenFlags(app, flags.dds, &monitor);
+  if (flags.resume) {
+    // A resumed run rejoins the domain and topics it ran on (its learner wrote them to dds-endpoint.txt), which
+    // flags may have chosen rather than the config: the config's could be another live run's.
+    rqf::StatusOr<rqf::transport::ParticipantOptions> where = rqf::ReadRunEndpoint(flags.run_dir);
+    if (where.ok()) {
+      auto keep = [&](const char* name, const std::string& value) {
+        if (app.count(name) > 0 || value.empty()) return false;
+        options.dds_flags.push_back(name);
+        options.dds_flags.push_back(value);
+        return true;
+      };
+      if (keep("--dds-domain", std::to_string(where->domain_id))) monitor.domain_id = where->domain_id;
+      if (keep("--dds-prefix", where->topic_prefix)) monitor.topic_prefix = where->topic_prefix;
+      if (keep("--discovery-server", where->discovery_server)) monitor.discovery_server = where->discovery_server;
+      spdlog::info("rqf-launch: resuming on DDS domain {}, topic prefix '{}' (where the run was, {})",
+                   monitor.domain_id, monitor.topic_prefix, rqf::kRunEndpointFile);
+    } else if (where.status().code() != rqf::StatusCode::kNotFound) {
+      return where.status();
+    }
+  }
 
   rqf::Launcher launcher(config, options, monitor);
   const rqf::StopSignalWatcher watcher([&](int signal) {
@@ -178,7 +214,8 @@ int main(int argc, char** argv) {
                  "Times a dead learner is resumed from its checkpoint before the run is given up")
       ->check(CLI::Range(0, 100))
       ->capture_default_str();
-  app.add_option("--update-threads", flags.update_threads, "The learner's update threads")
+  app.add_option("--update-threads", flags.update_threads,
+                 "The learner's update threads (default: this machine's hardware threads)")
       ->check(CLI::Range(1, 64))
       ->capture_default_str();
   app.add_option("--progress-period-s", flags.progress_period_s, "A progress line this often")
@@ -188,11 +225,25 @@ int main(int argc, char** argv) {
   app.add_flag("--snapshot-replay", flags.snapshot_replay,
                "The learner's checkpoints also hold the replay, so that a resumed run continues with it instead of "
                "warming up again (large files)");
+  app.add_option("--stall-warning-s", flags.stall_warning_s,
+                 "Warn when the run makes no progress (env steps, episodes) this long while not paused (0 = never)")
+      ->check(CLI::Range(0.0, 86400.0))
+      ->capture_default_str();
+  app.add_option("--stall-restart-s", flags.stall_restart_s,
+                 "Restart the learner from its newest checkpoint when the run makes no progress this long while not "
+                 "paused (0 = never; counts against --max-learner-restarts)")
+      ->check(CLI::Range(0.0, 86400.0))
+      ->capture_default_str();
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     const int code = app.exit(e);
     return code == 0 ? 0 : 2;
+  }
+  if (flags.stall_restart_s > 0 && flags.stall_restart_s <= flags.stall_warning_s) {
+    std::fprintf(stderr, "rqf-launch: --stall-restart-s (%g) must be 0 or more than --stall-warning-s (%g)\n",
+                 flags.stall_restart_s, flags.stall_warning_s);
+    return 2;
   }
   rqf::SetUpProcessLogging("rqf-launch", spdlog::level::from_str(flags.log_level));
   rqf::InstallStopSignalHandlers();

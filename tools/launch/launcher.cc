@@ -3,6 +3,7 @@
 #include <signal.h>
 
 #include <cstdio>
+#include <fstream>
 #include <set>
 #include <string>
 #include <thread>
@@ -34,6 +35,18 @@ std::string JsonStringField(const std::string& line, const std::string& key) {
   return value;
 }
 
+// The text after "[error] " of the last such line of a log file, or "".
+std::string LastErrorLine(const std::filesystem::path& log) {
+  std::ifstream in(log);
+  std::string line, last;
+  const std::string mark = "[error] ";
+  while (std::getline(in, line)) {
+    const size_t at = line.find(mark);
+    if (at != std::string::npos) last = line.substr(at + mark.size());
+  }
+  return last;
+}
+
 }  // namespace
 
 // The launcher's view of the run over DDS: the newest control state and learner heartbeat.
@@ -62,6 +75,7 @@ class Launcher::Monitor {
         snapshot->global_env_steps = int64_t(c.global_env_steps());
         snapshot->phase = c.phase();
         snapshot->epsilon = c.epsilon();
+        snapshot->episode_reports = int64_t(c.episode_reports());
       }
     }
     if (status_->Take(64, milliseconds(0), &beats_).ok()) {
@@ -73,6 +87,7 @@ class Launcher::Monitor {
         }
         snapshot->env_steps_per_s = beat.env_steps_per_s;
         snapshot->updates_per_s = beat.updates_per_s;
+        snapshot->paused = beat.state == uint8_t(ProcessState::kPaused);
       }
     }
   }
@@ -135,7 +150,9 @@ Status Launcher::StartLearner(bool resume) {
   if (!ready) {
     const std::optional<ProcessExit> exit = learner_.process->Poll();
     const std::string why = exit ? "it ended with " + exit->ToString() : "it was not ready in time";
-    const std::string message = "the learner did not start: " + why + " (see " + learner_.log_file.string() + ")";
+    std::string message = "the learner did not start: " + why + " (see " + learner_.log_file.string() + ")";
+    // Its own words, when it gave a reason (another run on the same domain and prefix, a config error).
+    if (const std::string reason = LastErrorLine(learner_.log_file); !reason.empty()) message += ": " + reason;
     if (exit && !exit->signalled && exit->code == 2) return InvalidArgumentError(message);
     return InternalError(message);
   }
@@ -231,8 +248,51 @@ void Launcher::ShowProgress(bool final_line) {
   progress_shown_ = !final_line;
 }
 
+bool Launcher::WatchForStall(Clock::time_point now, Status* failure) {
+  if (!stall_watch_) return true;
+  const ProgressSnapshot& s = summary_.last_progress;
+  const RunCounters counters{s.global_env_steps, s.global_episodes, s.episode_reports};
+  const StallWatch::Verdict verdict = stall_watch_->Observe(counters, s.paused, now);
+  const double stalled_s = std::chrono::duration<double>(options_.stall_warning).count();
+  if (verdict == StallWatch::Verdict::kWarn) {
+    spdlog::warn("rqf-launch: the run has made no progress for {:.0f} s while not paused (episodes {}/{}, {} env "
+                 "steps, {} episode reports; {} actors alive): the learner and the actors may be waiting for each "
+                 "other (see {}){}",
+                 stalled_s, s.global_episodes, s.total_episodes, s.global_env_steps, s.episode_reports, s.live_actors,
+                 (run_dir_ / "learner.log").string(),
+                 options_.stall_restart.count() > 0
+                     ? fmt::format("; the learner is restarted from its newest checkpoint if nothing moves for {:.0f} "
+                                   "s",
+                                   std::chrono::duration<double>(options_.stall_restart).count())
+                     : "");
+    return true;
+  }
+  if (verdict != StallWatch::Verdict::kRecover) return true;
+  if (summary_.learner_restarts >= options_.max_learner_restarts) {
+    spdlog::error("rqf-launch: the run is still stalled, and the learner was restarted {} times already; not again",
+                  summary_.learner_restarts);
+    return true;
+  }
+  ++summary_.learner_restarts;
+  spdlog::warn("rqf-launch: no progress for {:.0f} s: restarting the learner from its newest checkpoint (restart {} "
+               "of at most {})",
+               std::chrono::duration<double>(options_.stall_restart).count(), summary_.learner_restarts,
+               options_.max_learner_restarts);
+  // Killed, not stopped: a learner that stops cleanly tells the actors that the run is over.
+  learner_.process->Signal(SIGCONT);  // a stopped (SIGSTOP) learner takes no other signal until it runs
+  learner_.process->Signal(SIGKILL);
+  (void)learner_.process->StopWithin(milliseconds(5000));
+  if (Status status = StartLearner(/*resume=*/true); !status.ok()) {
+    *failure = status;
+    return false;
+  }
+  stall_watch_->Restart(Clock::now());
+  return true;
+}
+
 Status Launcher::Run() {
   started_ = Clock::now();
+  if (options_.stall_warning.count() > 0) stall_watch_.emplace(options_.stall_warning, options_.stall_restart);
   summary_.run_dir = run_dir_;
   summary_.last_progress.total_episodes = config_.total_training_episodes();
   RQF_RETURN_IF_ERROR(StartLearner(options_.resume));
@@ -301,6 +361,7 @@ Status Launcher::Run() {
         failure = s;
         break;
       }
+      if (stall_watch_) stall_watch_->Restart(Clock::now());
     }
     if (Status s = SuperviseActors(now); !s.ok()) {
       failure = s;
@@ -313,6 +374,7 @@ Status Launcher::Run() {
     snapshot.actor_restarts = summary_.actor_restarts;
     snapshot.learner_restarts = summary_.learner_restarts;
     eta_.Observe(snapshot.global_episodes, snapshot.seconds);
+    if (!WatchForStall(now, &failure)) break;
     if (options_.on_progress) options_.on_progress(snapshot);
     if (now - last_progress_ >= options_.progress_period) {
       if (auto row = ReadLastEvalRow(run_dir_ / "eval.csv")) {

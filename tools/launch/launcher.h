@@ -13,6 +13,8 @@
 //       actor_stop_timeout to exit, then SIGTERM, then SIGKILL.
 //   stop (RequestStop, e.g. Ctrl-C): SIGTERM to the learner first (it writes a checkpoint, tells the actors
 //          to stop and exits), then the actors; the run directory is left resumable.
+//     - a run that makes no progress while not paused (every process alive, each waiting for another) is
+//       warned of, then recovered by a learner restart (StallWatch, tools/launch/stall_watch.h).
 //   progress: a line every progress_period (rewritten in place on a terminal) -- see run_progress.h.
 //
 // Thread safety: Run() once from one thread; RequestStop() from any thread (not a signal handler).
@@ -23,6 +25,7 @@
 #include <filesystem>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -31,6 +34,7 @@
 #include "idl/config.pb.h"
 #include "tools/launch/managed_process.h"
 #include "tools/launch/run_progress.h"
+#include "tools/launch/stall_watch.h"
 
 namespace rqf {
 
@@ -54,6 +58,11 @@ struct LauncherOptions {
   std::chrono::milliseconds progress_period{2000};
   bool progress_in_place = false;  // rewrite the line with \r (a terminal)
   bool show_progress = true;
+  // A run whose learner counts no progress (env steps, episodes, episode reports) for stall_warning while it is
+  // not paused gets a warning; after stall_restart the learner is killed and resumed from its newest checkpoint
+  // (a learner restart: the actors follow it and their insert credit starts over). 0 = never.
+  std::chrono::milliseconds stall_warning{60000};
+  std::chrono::milliseconds stall_restart{300000};
   // Called on the launcher's thread after every supervision pass (~10 per second), e.g. by a benchmark.
   std::function<void(const ProgressSnapshot&)> on_progress;
 };
@@ -102,6 +111,8 @@ class Launcher {
   void StopActors(std::chrono::milliseconds grace);
   void ShowProgress(bool final_line);
   int LiveActors();
+  // Warns of a stalled run, or restarts its learner (false: that failed, *failure says why).
+  bool WatchForStall(std::chrono::steady_clock::time_point now, Status* failure);
 
   const config::RunConfig config_;
   const LauncherOptions options_;
@@ -112,6 +123,7 @@ class Launcher {
   std::vector<Child> actors_;
   std::unique_ptr<Monitor> monitor_;
   EtaEstimator eta_;
+  std::optional<StallWatch> stall_watch_;  // with options.stall_warning > 0
   std::chrono::steady_clock::time_point started_, last_progress_;
   bool progress_shown_ = false;
   LaunchSummary summary_;

@@ -64,8 +64,17 @@ std::string FormatProgress(const ProgressSnapshot& s, std::optional<double> eta_
   line += buffer;
   if (beyond > 0) line += " +" + std::to_string(beyond) + " begun before the end";
   line += s.phase == 0 ? " warm-up" : "";
-  line += " | " + WithThousands(s.env_steps_per_s) + " env steps/s";
-  line += " | " + WithThousands(s.updates_per_s) + " updates/s";
+  line += s.paused ? " paused" : "";
+  if (s.run_complete) {
+    // The learner's heartbeat rates are over its last second, which at the end is the final test (no env
+    // steps): the mean over the launch's time says more, and says so (the learner's final log line gives its
+    // mean over its own time, a little shorter).
+    const double mean = s.seconds > 0 ? double(s.global_env_steps) / s.seconds : 0;
+    line += " | " + WithThousands(mean) + " env steps/s over the run";
+  } else {
+    line += " | " + WithThousands(s.env_steps_per_s) + " env steps/s";
+    line += " | " + WithThousands(s.updates_per_s) + " updates/s";
+  }
   if (s.last_eval_mean) {
     std::snprintf(buffer, sizeof(buffer), " | eval %.1f ± %.1f (round %lld)", *s.last_eval_mean,
                   s.last_eval_ci95.value_or(0), (long long)s.last_eval_round);
@@ -78,7 +87,7 @@ std::string FormatProgress(const ProgressSnapshot& s, std::optional<double> eta_
     line += " | done";
     if (s.actor_restarts > 0) line += " (" + std::to_string(s.actor_restarts) + " actor restarts)";
   } else {
-    line += " | " + std::to_string(s.live_actors) + " actors";
+    line += " | " + std::to_string(s.live_actors) + (s.live_actors == 1 ? " actor" : " actors");
     if (s.actor_restarts > 0) line += " (" + std::to_string(s.actor_restarts) + " restarts)";
   }
   if (s.learner_restarts > 0) line += " | learner restarts " + std::to_string(s.learner_restarts);

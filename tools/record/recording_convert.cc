@@ -34,6 +34,7 @@ recording::TransitionBatch ToRecording(const TransitionBatch& batch) {
   out.set_config_hash(batch.config_hash());
   out.set_actor_id(batch.actor_id());
   out.set_sequence_number(batch.sequence_number());
+  out.set_env_steps_before(batch.env_steps_before());
   out.set_policy_version(batch.policy_version());
   out.set_num_agents(batch.num_agents());
   out.set_obs_dim(batch.obs_dim());
@@ -54,6 +55,7 @@ StatusOr<TransitionBatch> FromRecording(const recording::TransitionBatch& batch)
   out.config_hash(batch.config_hash());
   out.actor_id(batch.actor_id());
   out.sequence_number(batch.sequence_number());
+  out.env_steps_before(batch.env_steps_before());
   out.policy_version(batch.policy_version());
   out.num_agents(batch.num_agents());
   out.obs_dim(batch.obs_dim());
@@ -136,6 +138,7 @@ recording::ControlState ToRecording(const Control& control) {
     c->set_actor_id(credit.actor_id());
     c->set_env_steps_allowed(credit.env_steps_allowed());
     c->set_env_steps_received(credit.env_steps_received());
+    c->set_env_steps_lost(credit.env_steps_lost());
   }
   recording::EvalRequest* request = out.mutable_eval_request();
   request->set_round_id(control.eval_request().round_id());
@@ -174,6 +177,7 @@ StatusOr<Control> FromRecording(const recording::ControlState& control) {
     credit.actor_id(c.actor_id());
     credit.env_steps_allowed(c.env_steps_allowed());
     credit.env_steps_received(c.env_steps_received());
+    credit.env_steps_lost(c.env_steps_lost());
     out.insert_credit().push_back(credit);
   }
   out.eval_request().round_id(control.eval_request().round_id());

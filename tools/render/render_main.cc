@@ -83,6 +83,16 @@ struct Segment {
 };
 
 StatusOr<std::vector<Segment>> PlanSegments(const Flags& flags) {
+  if (!flags.run_dir.empty()) {
+    std::error_code ec;
+    if (!std::filesystem::is_directory(flags.run_dir, ec)) {
+      return NotFoundError("--run-dir " + flags.run_dir + ": no such directory");
+    }
+    if (!std::filesystem::is_directory(std::filesystem::path(flags.run_dir) / "checkpoints", ec)) {
+      return NotFoundError("--run-dir " + flags.run_dir +
+                           " has no checkpoints/ (is it a run directory? rqf-launch --run-dir DIR leaves one)");
+    }
+  }
   std::vector<std::string> phases;
   if (flags.phase == "before" || flags.phase == "both") phases.push_back("before");
   if (flags.phase == "after" || flags.phase == "both") phases.push_back("after");

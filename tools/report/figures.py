@@ -1,7 +1,8 @@
 """Fig. 2 (greedy team reward against training episodes, mean over seeds with a 95% CI band, the
-malfunction marked) and Fig. 3 (x-y trajectories of greedy episodes before and after the malfunction)."""
+malfunction marked, each phase's final test a diamond with its interval) and Fig. 3 (x-y trajectories of greedy episodes before and after the malfunction)."""
 
 import csv
+import os
 
 import matplotlib
 
@@ -28,13 +29,27 @@ def fig2_series(runs):
     return [(ep, *mean_ci95(values)) for ep, values in sorted(by_episode.items())]
 
 
+def fig2_final_tests(runs):
+    """[(episode, mean, ci95 or None, n_seeds)] of one algorithm's final tests, one per phase, each plotted at
+    the mean over seeds of the episode it was taken at (the seeds' tests of one phase may differ by a few)."""
+    points = []
+    for phase in sorted({r.phase for run in runs for r in run.rounds if r.final_test}):
+        tests = [t for t in (run.final_test(phase) for run in runs) if t is not None]
+        if tests:
+            ep = sum(t.global_episode for t in tests) / len(tests)
+            points.append((ep, *mean_ci95([t.mean_return for t in tests])))
+    return points
+
+
 def write_fig2(groups, malfunctions, csv_path, png_path, notes):
     with open(csv_path, "w", newline="", encoding="utf-8") as f:
         w = csv.writer(f)
-        w.writerow(["algorithm", "global_episode", "mean_return", "ci95", "n_seeds"])
+        w.writerow(["algorithm", "global_episode", "mean_return", "ci95", "n_seeds", "final_test"])
         for algorithm, runs in groups.items():
-            for ep, mean, ci, n in fig2_series(runs):
-                w.writerow([algorithm, ep, f"{mean:.6f}", "" if ci is None else f"{ci:.6f}", n])
+            rows = [(ep, mean, ci, n, 0) for ep, mean, ci, n in fig2_series(runs)]
+            rows += [(ep, mean, ci, n, 1) for ep, mean, ci, n in fig2_final_tests(runs)]
+            for ep, mean, ci, n, final in sorted(rows, key=lambda r: (r[0], r[4])):
+                w.writerow([algorithm, f"{ep:g}", f"{mean:.6f}", "" if ci is None else f"{ci:.6f}", n, final])
 
     fig, ax = plt.subplots(figsize=(7, 4.2))
     for i, (algorithm, runs) in enumerate(groups.items()):
@@ -50,11 +65,24 @@ def write_fig2(groups, malfunctions, csv_path, png_path, notes):
         if with_ci:
             ax.fill_between([s[0] for s in with_ci], [s[1] - s[2] for s in with_ci],
                             [s[1] + s[2] for s in with_ci], color=c, alpha=0.2, lw=0)
+    # The final tests: a diamond with its interval per algorithm and phase, side by side around the test's
+    # episode (the algorithms' tests share it), in the colour of the algorithm's curve.
+    totals = [r.total_episodes for runs in groups.values() for r in runs if r.total_episodes > 0]
+    span = max(totals) if totals else max([1] + [r.global_episode for rs in groups.values() for x in rs
+                                                 for r in x.rounds])
+    marked = False
+    for i, (algorithm, runs) in enumerate(groups.items()):
+        dodge = (i - (len(groups) - 1) / 2) * 0.012 * span
+        for ep, mean, ci, n in fig2_final_tests(runs):
+            ax.errorbar([ep + dodge], [mean], yerr=None if ci is None else [[ci], [ci]], fmt="D",
+                        color=color(algorithm, i), ms=5, mec="k", mew=0.6, capsize=2, elinewidth=1)
+            marked = True
+    if marked:
+        ax.plot([], [], "D", color="grey", mec="k", mew=0.6, ms=5, label="final test (mean, 95% CI)")
     for k, ep in enumerate(malfunctions):
         ax.axvline(ep, color="k", ls="--", lw=1, label="malfunction" if k == 0 else None)
-    totals = [r.total_episodes for runs in groups.values() for r in runs if r.total_episodes > 0]
-    if totals:  # the whole schedule, so that an unfinished run shows where it stopped
-        ax.set_xlim(0, max(totals))
+    if totals:  # the whole schedule, so that an unfinished run shows where it stopped (and the last test)
+        ax.set_xlim(0, max(totals) * (1.04 if marked else 1.0))
     ax.set_xlabel("training episodes")
     ax.set_ylabel("team reward (greedy evaluation)")
     ax.set_title("Fig. 2: team reward, mean over seeds, 95% CI band (Student t)", fontsize=10)
@@ -100,8 +128,12 @@ def write_fig3(groups, png_path, notes):
                         label=f"{algorithm}: {len(chosen)} episodes" if k == 0 else None)
                 ax.plot(xs[-1], ys[-1], "o", color=c, ms=2.5)
             if not chosen:
+                kept = [r for r in runs if os.path.isdir(os.path.join(r.run_dir, "trajectories"))]
+                why = ("" if kept else
+                       f": none of its {len(runs)} run directories has a trajectories/ folder (not kept with "
+                       f"them), so Fig. 3 cannot be rebuilt from these directories")
                 notes.append(f"Fig. 3 ({'a' if before else 'b'}): {algorithm} has no kept trajectories "
-                             f"{'before' if before else 'after'} the malfunction")
+                             f"{'before' if before else 'after'} the malfunction{why}")
             else:
                 where = ", ".join(f"seed {s} round {r} (episode {e})" for s, r, e in rounds)
                 notes.append(f"Fig. 3 ({'a' if before else 'b'}) {algorithm}: {where}")

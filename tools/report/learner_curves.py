@@ -9,7 +9,9 @@ action at s' lies above the prediction at the replayed action; present in learne
 per-agent columns), the team weights c_j of the graph in force and, per agent, the mean square of the
 target network's maximising action a'* (greedy_a2_j: 1/3 if a'* were uniform in the action box, 1 with every
 component at a bound; in learner.csv files that have it). A vertical line marks the update at which a run's
-c_j changed (the graph switch at the malfunction). rqf-report draws the same figure for its runs
+c_j changed (the graph switch at the malfunction). Curves whose labels differ only in a trailing seed
+("RQF-seed1", "RQF-seed2") are one group: one colour, a thin line per seed, one legend entry below the panels.
+rqf-report draws the same figure for its runs
 (learner.png); this entry point compares arbitrary learner.csv files, e.g. runs that differ in one setting.
 
 Exit codes: 0 written; 2 bad input (a missing file, a file without learner.csv's columns, a bad LABEL=FILE);
@@ -20,6 +22,7 @@ import argparse
 import csv
 import math
 import os
+import re
 import sys
 
 # learner.csv columns this figure reads (learner/learner_metrics.h writes them).
@@ -97,57 +100,112 @@ class LearnerCurve:
         return None
 
 
+def curve_group(label):
+    """The group of a curve labelled `label`: the label without a trailing seed ("RQF-seed2" -> "RQF")."""
+    match = re.match(r"^(.*?)[-_ ]?seed\d+$", label)
+    return match.group(1) if match and match.group(1) else label
+
+
+def group_colours(groups):
+    """{group: colour}, one colour per group in first-seen order: matplotlib's 10 cycle colours, then tab20's."""
+    import matplotlib
+
+    palette = [f"C{k}" for k in range(10)]
+    if len(groups) > len(palette):
+        tab20 = matplotlib.colormaps["tab20"]
+        palette = [tab20(k / 20) for k in range(20)]
+    return {g: palette[k % len(palette)] for k, g in enumerate(groups)}
+
+
+def plain_ticks(ax, scale):
+    """Tick labels as plain numbers ("2", "4", "0.5", "1e+04"), never "1.37978x10^0" or "4x10^0"."""
+    from matplotlib.ticker import FuncFormatter, NullFormatter
+
+    plain = FuncFormatter(lambda v, _: f"{v:.3g}")
+    ax.yaxis.set_major_formatter(plain)
+    if scale in ("log", "symlog"):
+        low, high = ax.get_ylim()
+        # Within about a decade a log axis has one major tick or none: label its minor ticks (2, 3, 4, ...).
+        narrow = scale == "log" and low > 0 and high / low < 12
+        ax.yaxis.set_minor_formatter(plain if narrow else NullFormatter())
+
+
 def write_learner_curves(curves, png_path, csv_path=None):
-    """One figure, four panels, a line per curve. csv_path, if given, gets the summary per curve."""
+    """One figure, six panels. Curves are grouped by their label without the seed (curve_group): one colour per
+    group, each curve (seed) a thin line of it; the legend, below the panels, names the groups, not the curves.
+    csv_path, if given, gets the summary per curve."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.lines import Line2D
 
-    fig, axes = plt.subplots(3, 2, figsize=(10, 9), sharex=True)
+    groups = []
+    for curve in curves:
+        if curve_group(curve.label) not in groups:
+            groups.append(curve_group(curve.label))
+    colours = group_colours(groups)
+    many = len(curves) > len(groups)  # several seeds per group: thinner lines
+    lw = 0.7 if many else 1.0
+    agent_styles = ("-", "--", ":", "-.")
+
+    fig, axes = plt.subplots(3, 2, figsize=(11, 10), sharex=True)
     panels = ((axes[0][0], "mean_q", "mean predicted Q (per agent)", "symlog"),
               (axes[0][1], "mean_abs_td", "mean |TD error|", "log"),
               (axes[1][0], "loss", "loss", "log"),
               (axes[1][1], "gap", "maximisation gap: mean_j (target_max_j - q_j)", "symlog"),
-              (axes[2][0], None, "team weights c_j", "linear"),
-              (axes[2][1], "greedy", "greedy action: mean a'*² per agent (dotted: uniform)", "linear"))
+              (axes[2][0], None, "team weights c_j (line style: agent j)", "linear"),
+              (axes[2][1], "greedy", "greedy action: mean a'*² per agent (style: agent; dotted grey: uniform)",
+               "linear"))
     axes[2][1].axhline(1 / 3, color="grey", lw=0.8, ls=":")
-    for k, curve in enumerate(curves):
-        color = f"C{k}"
+    largest = {}  # panel column -> largest |value| drawn (symlog only where it spans more than its linear part)
+    for curve in curves:
+        color = colours[curve_group(curve.label)]
         for ax, column, _, _ in panels:
             if column == "gap":
                 gap = curve.maximisation_gap()
                 if gap is not None:
-                    ax.plot(curve.updates, gap, color=color, lw=1.0, label=curve.label)
+                    ax.plot(curve.updates, gap, color=color, lw=lw)
+                    largest["gap"] = max([largest.get("gap", 0)] + [abs(g) for g in gap if math.isfinite(g)])
             elif column == "greedy":
                 for m, (agent, values) in enumerate((curve.greedy_square() or {}).items()):
-                    ax.plot(curve.updates, values, color=color, lw=1.0, ls=("-", "--", ":", "-.")[m % 4],
-                            label=f"{curve.label} agent {agent}")
+                    ax.plot(curve.updates, values, color=color, lw=lw, ls=agent_styles[m % 4])
             elif column is None:
                 for m, c in enumerate(curve.team_weight_columns):
-                    ax.plot(curve.updates, curve.columns[c], color=color, lw=1.0, ls=("-", "--", ":", "-.")[m % 4],
-                            label=f"{curve.label} {c}")
+                    ax.plot(curve.updates, curve.columns[c], color=color, lw=lw, ls=agent_styles[m % 4])
             else:
                 positive = column != "mean_q"
                 ys = [v if (not positive or v > 0) else float("nan") for v in curve.columns[column]]
-                ax.plot(curve.updates, ys, color=color, lw=1.0, label=curve.label)
+                ax.plot(curve.updates, ys, color=color, lw=lw)
+                largest[column] = max([largest.get(column, 0)] + [abs(v) for v in ys if math.isfinite(v)])
             for u in curve.graph_switches():
-                ax.axvline(u, color=color, ls="--", lw=0.8)
-    for ax, _, title, scale in panels:
-        ax.set_title(title, fontsize=10)
+                ax.axvline(u, color=color, ls="--", lw=0.6, alpha=0.6)
+    for ax, column, title, scale in panels:
+        ax.set_title(title, fontsize=9)
+        if scale == "symlog" and largest.get(column, 0) <= 10:
+            scale = "linear"  # all within symlog's linear part: a linear axis, with ticks
         if scale == "symlog":
             ax.set_yscale("symlog", linthresh=10)
         else:
             ax.set_yscale(scale)
+        plain_ticks(ax, scale)
         ax.grid(alpha=0.3)
     axes[2][1].set_ylim(0, 1.05)
     for ax in (axes[2][0], axes[2][1]):
         ax.set_xlabel("updates")
         ax.xaxis.set_tick_params(labelbottom=True)
-    axes[0][0].legend(fontsize=8)
-    axes[2][0].legend(fontsize=6, ncol=max(1, len(curves)), loc="center right")
-    fig.suptitle("Learner diagnostics (learner.csv); dashed verticals: graph switch", fontsize=10)
-    fig.tight_layout()
+    handles = [Line2D([], [], color=colours[g], lw=2) for g in groups]
+    labels = [g + (f" ({sum(curve_group(c.label) == g for c in curves)} runs)" if many else "") for g in groups]
+    agents = max((len(c.team_weight_columns) for c in curves), default=0)
+    for m in range(min(agents, 4)):
+        handles.append(Line2D([], [], color="grey", lw=1, ls=agent_styles[m]))
+        labels.append(f"agent {m}" + (f", {m + 4}, ..." if agents > 4 and m + 4 < agents else ""))
+    fig.legend(handles, labels, loc="lower center", ncol=min(len(handles), 6), fontsize=8, frameon=False)
+    note = "thin lines: one run each; " if many else ""
+    fig.suptitle(f"Learner diagnostics (learner.csv); colour: setting; {note}dashed verticals: graph switch",
+                 fontsize=10)
+    rows = (len(handles) + 5) // 6
+    fig.tight_layout(rect=(0, 0.025 * rows + 0.01, 1, 1))
     fig.savefig(png_path, dpi=120)
     plt.close(fig)
 

@@ -9,7 +9,9 @@ For one run with the malfunction at episode M (the first of its schedule):
   recovered  at the first periodic round k after M whose running mean over 3 rounds (rounds k-2..k, those
                after M only, so the first windows are shorter) reaches the threshold;
   recovery time = global_episode of round k - M. None ("not recovered") when no round does.
-Per group: mean +- 95% CI (Student t over the recovered seeds) and how many seeds recovered."""
+Per group: the mean over the recovered seeds with its 95% interval (Student t) clipped at 0, as
+"233 [0, 807]": a recovery time is not negative, and with three seeds the t interval's lower end often is (a
+bootstrap over three values would be no better founded); and how many seeds recovered."""
 
 import csv
 import os
@@ -50,9 +52,15 @@ def recovery(run):
     return Recovery(level, threshold, None, None)
 
 
+def recovery_cell(mean, ci):
+    """'mean [low, high]': the 95% interval of a duration, clipped at 0 below."""
+    return f"{mean:.0f} [{max(0.0, mean - ci):.0f}, {mean + ci:.0f}]"
+
+
 def write_recovery(groups, md_path, csv_path):
     """recovery.md (per group: mean +- CI over recovered seeds, n recovered of n) and recovery.csv (per run)."""
-    rows, lines = [], ["| | recovery time (episodes after the malfunction) | recovered | per seed |", "|---|---|---|---|"]
+    rows, lines = [], ["| | recovery time (episodes after the malfunction): mean [95% CI, clipped at 0] | recovered | "
+                       "per seed |", "|---|---|---|---|"]
     for label, runs in groups.items():
         per_seed = []
         for run in runs:
@@ -70,7 +78,7 @@ def write_recovery(groups, md_path, csv_path):
         elif ci is None:
             cell = f"{mean:.0f} (1 seed, no CI)"
         else:
-            cell = f"{mean:.0f} ± {ci:.0f}"
+            cell = recovery_cell(mean, ci)
         seeds = ", ".join(f"seed {s}: " + ("no data" if rec is None else
                                           ("not recovered" if rec.episodes is None else str(rec.episodes)))
                           for s, rec in per_seed)
@@ -78,7 +86,8 @@ def write_recovery(groups, md_path, csv_path):
     lines.append("")
     lines.append(f"Recovered: the running mean of the greedy reward over {WINDOW_ROUNDS} eval rounds after the "
                  f"malfunction reaches level - {1 - FRACTION:.1f}|level|, level = the mean of the rounds of the "
-                 f"last {LEVEL_EPISODES} episodes before it (tools/report/recovery.py).")
+                 f"last {LEVEL_EPISODES} episodes before it (tools/report/recovery.py). The interval is Student's t "
+                 f"over the recovered seeds, clipped at 0 (a duration is not negative).")
     for path, write in ((md_path, lambda f: f.write("\n".join(lines) + "\n")),
                         (csv_path, lambda f: csv.writer(f).writerows(
                             [["group", "seed", "level", "threshold", "recovery_episodes", "status"]] + rows))):

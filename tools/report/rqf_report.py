@@ -6,16 +6,24 @@
 Runs are grouped by label and, within one, by seed (run.seed). A run's label is the LABEL given with it, else
 the grid name of an rqf-experiment run directory (<name>-seed<N>, e.g. rqf_c0-seed2 -> RQF_C0) where that
 name is not its algorithm's, else its algorithm (learner.algorithm of its config.textproto). Writes into --out
-(default: the current directory): fig2.png + fig2.csv, fig3.png, table1.md + table1.csv + table1.png,
-recovery.md + recovery.csv (the episodes each run took to regain its pre-malfunction reward, recovery.py),
+(default: <run>/report for one run; for several, report/ in the deepest directory that holds them all, e.g.
+exp/report for `--runs exp/*`): fig2.png + fig2.csv (the final tests as markers at their episode),
+fig3.png, table1.md + table1.csv + table1.png,
+recovery.md + recovery.csv (the episodes each run took to regain its pre-malfunction reward, recovery.py; the
+mean's 95% interval clipped at 0),
 learner.png + learner.csv (the learners' diagnostics: mean Q, |TD error|, loss, maximisation gap, c_j and
 greedy-action statistics against updates, and where a run diverged), and notes.txt (missing data: unfinished
-runs, fewer seeds than the paper's three, absent final tests; learner hyperparameters and stabilisers other
-than the paper's -- also repeated in table1.md and on stdout). With --videos, also videos/<label>-before.mp4 and
+runs, fewer seeds than the paper's three, absent final tests, rounds without kept trajectories for Fig. 3;
+learner hyperparameters and stabilisers other than the paper's -- also repeated in table1.md and on stdout,
+as "missing data: ..." and "differs from the paper: ..." lines). A live run can be reported: the report
+is of the rounds written so far, and the run is named as not complete. With --videos, also videos/<label>-before.mp4 and
 -after.mp4: one greedy episode of each algorithm's best run per phase, rendered by rqf-render (videos.py).
 
-Exit codes: 0 written; 2 bad input (a directory that is not a run directory, two runs of the same
-algorithm and seed, no runs); 1 anything else.
+A path among --runs that exists but is not a run directory (what `--runs exp/*` also matches: rqf-experiment's
+exp/logs, a report folder, a file) is skipped with a note on stderr, as long as another path is a run.
+
+Exit codes: 0 written; 2 bad input (no path that is a run directory, a path that does not exist, a labelled
+path that is not a run directory, two runs of the same algorithm and seed); 1 anything else.
 """
 
 import argparse
@@ -27,11 +35,12 @@ sys.path.insert(0, HERE)
 
 from paper_settings import paper_setting_notes  # noqa: E402
 from paper_table import PAPER_RUNS, PAPER_TEST_EPISODES  # noqa: E402
-from run_data import RunData, RunDirError  # noqa: E402
+from run_data import NotARunDirError, RunData, RunDirError  # noqa: E402
 from run_groups import group_runs, run_label  # noqa: E402
 
 
 def missing_data_notes(groups):
+    """What the runs lack against the paper's experiment (seeds, final tests, unfinished runs)."""
     notes = []
     for algorithm, runs in groups.items():
         seeds = [r.seed for r in runs]
@@ -53,17 +62,31 @@ def missing_data_notes(groups):
                 elif test.episodes != PAPER_TEST_EPISODES:
                     notes.append(f"{run.name}: the final test {label} the malfunction has {test.episodes} "
                                  f"episodes (the paper: {PAPER_TEST_EPISODES})")
-        notes.extend(paper_setting_notes(algorithm, runs))
         malfunction_sets = {tuple(r.malfunctions) for r in runs}
         if len(malfunction_sets) > 1:
             notes.append(f"{algorithm}: the runs break the leg at different episodes {sorted(malfunction_sets)}")
     return notes
 
 
+def setting_notes(groups):
+    """Where the runs' configs differ from the paper's settings (paper_settings.py)."""
+    return [n for algorithm, runs in groups.items() for n in paper_setting_notes(algorithm, runs)]
+
+
+def default_out(runs):
+    """<run>/report for one run; <the deepest directory holding all runs>/report for several."""
+    dirs = [os.path.abspath(r.run_dir) for r in runs]
+    if len(dirs) == 1:
+        return os.path.join(dirs[0], "report")
+    return os.path.join(os.path.commonpath(dirs), "report")
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(prog="rqf-report", description=__doc__.split("\n\n")[0])
     parser.add_argument("--runs", nargs="+", required=True, metavar="[LABEL=]DIR", help="run directories")
-    parser.add_argument("--out", default=".", metavar="DIR", help="output directory (created if absent)")
+    parser.add_argument("--out", metavar="DIR",
+                        help="output directory, created if absent (default: RUN/report for one run; for several, "
+                             "report/ in the deepest directory holding them all, e.g. exp/report for --runs exp/*)")
     parser.add_argument("--videos", action="store_true",
                         help="also render one clip per algorithm and phase into OUT/videos (rqf-render)")
     parser.add_argument("--render-binary", default=os.path.join(HERE, "..", "render", "rqf-render"),
@@ -73,18 +96,30 @@ def main(argv=None):
     except SystemExit as e:
         return 0 if e.code == 0 else 2
     try:
-        runs = []
+        runs, not_runs = [], []
         for value in args.runs:
             label, sep, path = value.partition("=")
-            if not sep or os.path.isdir(value):
+            if not sep or os.path.exists(value):
                 label, path = None, value
-            run = RunData(path)
+            try:
+                run = RunData(path)
+            except NotARunDirError as e:
+                # `--runs exp/*` also matches what is not a run (rqf-experiment's exp/logs, a report folder):
+                # skipped with a note where other paths are runs; alone, or labelled, it is an error.
+                if label is not None:
+                    raise
+                not_runs.append(e)
+                continue
             run.label = run_label(run, label)
             runs.append(run)
+        if not runs and not_runs:
+            raise not_runs[0]
         groups = group_runs(runs)
     except RunDirError as e:
         print(f"rqf-report: {e}", file=sys.stderr)
         return 2
+    for e in not_runs:
+        print(f"rqf-report: note: skipped {e}", file=sys.stderr)
 
     # Imported here so that bad input is reported without waiting for matplotlib.
     from figures import write_fig2, write_fig3
@@ -92,8 +127,12 @@ def main(argv=None):
     from recovery import write_recovery
     from table1 import write_table1
 
+    if args.out is None:
+        args.out = default_out(runs)
     os.makedirs(args.out, exist_ok=True)
-    notes = missing_data_notes(groups)
+    missing = missing_data_notes(groups)
+    settings = setting_notes(groups)
+    notes = missing + settings
     malfunctions = sorted({ep for runs_ in groups.values() for r in runs_ for ep in r.malfunctions})
     out = lambda name: os.path.join(args.out, name)  # noqa: E731
     write_fig2(groups, malfunctions, out("fig2.csv"), out("fig2.png"), notes)
@@ -118,8 +157,13 @@ def main(argv=None):
         f.write("\n".join(notes + fig3_notes) + "\n")
     for algorithm, runs_ in groups.items():
         print(f"rqf-report: {algorithm}: seeds {[r.seed for r in runs_]}")
-    for n in notes:
+    for n in missing:
         print(f"rqf-report: missing data: {n}")
+    for n in settings:
+        print(f"rqf-report: differs from the paper: {n}")
+    for n in fig3_notes:
+        if "no kept trajectories" in n:
+            print(f"rqf-report: missing data: {n}")
     for line in recovery_lines[2:-2]:
         print(f"rqf-report: recovery: {line}")
     print(f"rqf-report: wrote fig2.png fig2.csv fig3.png table1.md table1.csv table1.png recovery.md recovery.csv "

@@ -21,6 +21,11 @@ class RunDirError(ValueError):
     """The directory is not a run directory, or its files are malformed."""
 
 
+class NotARunDirError(RunDirError):
+    """The path exists but is not a run directory (no run_id or config.textproto, or not a directory at all):
+    what a glob such as exp/* also matches (rqf-experiment's logs/, a report folder)."""
+
+
 class EvalRound:
     __slots__ = ("round", "global_episode", "episodes", "mean_return", "stable_fraction", "final_test", "phase")
 
@@ -59,8 +64,10 @@ def malfunction_episodes(config):
 class RunData:
     def __init__(self, run_dir):
         self.run_dir = os.path.abspath(run_dir)
-        if not os.path.isdir(self.run_dir):
+        if not os.path.exists(self.run_dir):
             raise RunDirError(f"{run_dir}: no such directory")
+        if not os.path.isdir(self.run_dir):
+            raise NotARunDirError(f"{run_dir} is not a run directory (it is not a directory)")
         missing = [f for f in (RUN_ID_FILE, CONFIG_FILE) if not os.path.isfile(os.path.join(self.run_dir, f))]
         if missing:
             hint = ""
@@ -70,7 +77,7 @@ class RunData:
                 if inner:
                     shown = ", ".join(inner[:6]) + (", ..." if len(inner) > 6 else "")
                     hint = f"; it holds run directories ({shown}): pass those"
-            raise RunDirError(f"{run_dir} is not a run directory (it has no {' and no '.join(missing)}; "
+            raise NotARunDirError(f"{run_dir} is not a run directory (it has no {' and no '.join(missing)}; "
                               f"a run directory is what rqf-launch --run-dir DIR leaves){hint}")
         with open(os.path.join(self.run_dir, RUN_ID_FILE), encoding="utf-8") as f:
             self.run_id = f.read().strip()

@@ -15,6 +15,7 @@
 #include <CLI/CLI.hpp>
 
 #include "common/config/config_flags.h"
+#include "common/thread_pool.h"
 #include "common/status.h"
 #include "tools/train/in_process_run.h"
 
@@ -36,13 +37,16 @@ std::string FormatDuration(double seconds) {
 
 int main(int argc, char** argv) {
   CLI::App app{"rqf-train: a whole RQF run (learner and actors) in one process, without DDS"};
+  app.option_defaults()->always_capture_default();  // --help shows every option's default
   rqf::ConfigFlags config_flags;
   rqf::AddConfigFlags(app, &config_flags);
   std::string run_dir;
   app.add_option("--run-dir", run_dir, "Run directory (default: run.root_dir/run.name)");
-  int update_threads = 1;
-  app.add_option("--update-threads", update_threads, "Threads of the learner's update")
-      ->check(CLI::Range(1, 64));
+  int update_threads = rqf::DefaultUpdateThreads();
+  app.add_option("--update-threads", update_threads,
+                 "Threads of the learner's update (default: this machine's hardware threads)")
+      ->check(CLI::Range(1, 64))
+      ->capture_default_str();
   std::string log_level = "info";
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error, critical or off")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}));
@@ -93,8 +97,8 @@ int main(int argc, char** argv) {
   spdlog::info("run directory {}: {} training episodes, {} env steps, {} updates, {} eval rounds in {:.1f} s",
                r.run_dir.string(), r.learner.global_episodes, r.learner.env_steps, r.learner.updates,
                r.learner.eval_rounds_done + r.learner.final_tests_done, r.seconds);
-  spdlog::info("transitions sent {} (batches {}), inserted {}, rejected {}", t.steps_sent, t.batches_sent,
-               t.steps_accepted, t.steps_rejected);
+  spdlog::info("transitions sent {} (batches {}), inserted {}, rejected {}; {} linked to their episode's previous step",
+               t.steps_sent, t.batches_sent, t.steps_accepted, t.steps_rejected, r.learner.replay_linked_steps);
   if (r.learner.last_eval) {
     spdlog::info("last eval round {}: mean return {:.2f} +- {:.2f} over {} episodes",
                  r.learner.last_eval->request.round_id, r.learner.last_eval->mean_return,

@@ -203,6 +203,50 @@ TEST(ConfigLoaderTest, ABadStabiliserValueNamesItsFileAndLine) {
               HasSubstr("exploration.inverse_power must be in (0, inf), got 0 (" + power.string() + ":3:3)"));
 }
 
+TEST(ConfigLoaderTest, AValueTheUserSetsTakesEffectOrIsRefused) {
+  TempDir dir;
+  const auto path = dir.Write("x.textproto", "learner { batch_size: 64 }\n");
+  // A bad value of a field the chosen loss does not use is still refused, naming the override.
+  auto config = LoadRunConfig(path, {"learner.huber_delta=-1"});
+  ASSERT_FALSE(config.ok());
+  EXPECT_EQ(config.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_THAT(config.status().message(),
+              HasSubstr("learner.huber_delta must be in (0, inf), got -1 (--set learner.huber_delta=-1)"));
+  // A good value of it has no effect with the loss SQUARED: refused, saying what would use it.
+  config = LoadRunConfig(path, {"learner.huber_delta=2"});
+  ASSERT_FALSE(config.ok());
+  EXPECT_EQ(config.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_THAT(config.status().message(),
+              HasSubstr("override 'learner.huber_delta=2' has no effect: learner.huber_delta is used only with "
+                        "learner.loss HUBER"));
+  config = LoadRunConfig(path, {"learner.loss=HUBER", "learner.huber_delta=2"});
+  ASSERT_TRUE(config.ok()) << config.status().ToString();
+  EXPECT_EQ(config->learner().huber_delta(), 2);
+  // An empty hidden_sizes would silently be the paper's [256, 256, 256].
+  config = LoadRunConfig(path, {"network.hidden_sizes=[]"});
+  ASSERT_FALSE(config.ok());
+  EXPECT_THAT(config.status().message(), HasSubstr("network.hidden_sizes cannot be emptied"));
+  config = LoadRunConfig(path, {"network.hidden_sizes=[32]"});
+  ASSERT_TRUE(config.ok());
+  EXPECT_EQ(config->network().hidden_sizes_size(), 1);
+  // The resolved config of a run writes every field, used or not, and loads again as it is.
+  ASSERT_TRUE(WriteResolvedConfig(*config, dir.path() / "run").ok());
+  EXPECT_TRUE(LoadRunConfig(dir.path() / "run" / std::string(kResolvedConfigFileName)).ok());
+}
+
+TEST(ConfigLoaderTest, AnEmptyHiddenSizesInAFileIsRefusedAtItsLine) {
+  TempDir dir;
+  const auto path = dir.Write("x.textproto", "learner { batch_size: 64 }\nnetwork {\n  hidden_sizes: []\n}\n");
+  auto config = LoadRunConfig(path);
+  ASSERT_FALSE(config.ok());
+  EXPECT_EQ(config.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(config.status().message(), path.string() +
+                                           ":3:3: error: field 'network.hidden_sizes': an empty list means the "
+                                           "default [256, 256, 256]; give at least one layer width, or leave the "
+                                           "field out");
+  EXPECT_TRUE(LoadRunConfig(dir.Write("y.textproto", "network { activation: TANH }\n")).ok());
+}
+
 TEST(ConfigLoaderTest, ValidationErrorOfARepeatedMessageNamesTheLineOfItsElement) {
   TempDir dir;
   const auto path = dir.Write("x.textproto",

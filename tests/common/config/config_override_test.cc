@@ -54,8 +54,47 @@ TEST(ConfigOverrideTest, ListReplacesTheWholeRepeatedField) {
   EXPECT_THAT(Apply({"network.hidden_sizes=64,32,16"}).network().hidden_sizes(), ElementsAre(64, 32, 16));
   EXPECT_THAT(Apply({"network.hidden_sizes=[1,2]", "network.hidden_sizes=[8]"}).network().hidden_sizes(),
               ElementsAre(8));
-  EXPECT_EQ(Apply({"network.hidden_sizes=[1,2]", "network.hidden_sizes=[]"}).network().hidden_sizes_size(),
+  EXPECT_EQ(Apply({"initial_graph={edge {i: 0 j: 1}}", "initial_graph.edge=[]"}).initial_graph().edge_size(),
             0);
+}
+
+TEST(ConfigOverrideTest, AListWhoseEmptinessMeansItsDefaultCannotBeEmptied) {
+  // An empty network.hidden_sizes is "not written" (the paper's [256, 256, 256]): `[]` would be ignored.
+  config::RunConfig config = Apply({"network.hidden_sizes=[64]"});
+  for (const std::string assignment :
+       {"network.hidden_sizes=[]", "network.hidden_sizes=", "network.hidden_sizes=[ ]"}) {
+    const Status status = ApplyOne(assignment, &config);
+    EXPECT_EQ(status.code(), StatusCode::kInvalidArgument) << assignment;
+    EXPECT_THAT(status.message(),
+                HasSubstr("override '" + assignment +
+                          "': network.hidden_sizes cannot be emptied: "
+                          "an empty list means the default [256, 256, 256]; give at least one "
+                          "layer width"));
+    EXPECT_THAT(config.network().hidden_sizes(), ElementsAre(64));
+  }
+}
+
+TEST(ConfigOverrideTest, AnOverrideOfAFieldTheChosenOptionDoesNotUseIsRefused) {
+  config::RunConfig config;  // loss SQUARED, target MAX, epsilon LINEAR: the defaults
+  const Status status = FindOverridesWithoutEffect(
+      config,
+      {"learner.huber_delta=2", "learner.top_fraction=0.1", "exploration.inverse_power=3", "run.seed=4"});
+  EXPECT_EQ(status.code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(
+      status.message(),
+      "override 'learner.huber_delta=2' has no effect: learner.huber_delta is used only with learner.loss "
+      "HUBER (add --set learner.loss=HUBER, or leave it out)\n"
+      "override 'learner.top_fraction=0.1' has no effect: learner.top_fraction is used only with "
+      "learner.target TOP_FRACTION_MEAN (add --set learner.target=TOP_FRACTION_MEAN, or leave it out)\n"
+      "override 'exploration.inverse_power=3' has no effect: exploration.inverse_power is used only with "
+      "exploration.epsilon_schedule INVERSE_POWER (add --set exploration.epsilon_schedule=INVERSE_POWER, or "
+      "leave it out)");
+  config.mutable_learner()->set_loss(config::LearnerConfig::HUBER);
+  config.mutable_learner()->set_target(config::LearnerConfig::TOP_FRACTION_MEAN);
+  config.mutable_exploration()->set_epsilon_schedule(config::ExplorationConfig::INVERSE_POWER);
+  EXPECT_TRUE(FindOverridesWithoutEffect(config, {"learner.huber_delta=2", "learner.top_fraction=0.1",
+                                                  "exploration.inverse_power=3"})
+                  .ok());
 }
 
 TEST(ConfigOverrideTest, IndexSetsOneElementOfAList) {

@@ -138,9 +138,16 @@ TEST(ConfigValidatorTest, RangesOfTheStabilisers) {
             "exploration.inverse_power must be in (0, inf), got 0");
   EXPECT_EQ(OnlyIssue({"learner.max_gradient_norm=-1"}), "learner.max_gradient_norm must be in [0, inf), got -1");
   EXPECT_EQ(OnlyIssue({"learner.reward_clip=nan"}), "learner.reward_clip must be in [0, inf), got nan");
-  // A qualifying field is checked only with the choice it qualifies.
-  EXPECT_THAT(Issues({"learner.huber_delta=0", "learner.top_fraction=2", "exploration.inverse_power=-1"}),
+  EXPECT_EQ(OnlyIssue({"learner.reward_scale=0"}), "learner.reward_scale must be in (0, inf), got 0");
+  EXPECT_EQ(OnlyIssue({"learner.n_step=0"}), "learner.n_step must be in [1, 100], got 0");
+  EXPECT_EQ(OnlyIssue({"learner.team_weight_mean=-1"}), "learner.team_weight_mean must be in [0, inf), got -1");
+  EXPECT_THAT(Issues({"learner.reward_scale=0.01", "learner.n_step=3", "learner.team_weight_mean=0.25"}),
               IsEmpty());
+  // A qualifying field is checked whatever the choice it qualifies: a bad value is never kept unseen.
+  EXPECT_THAT(Issues({"learner.huber_delta=-1", "learner.top_fraction=2", "exploration.inverse_power=-1"}),
+              ::testing::ElementsAre("learner.huber_delta must be in (0, inf), got -1",
+                                     "learner.top_fraction must be in (0, 1], got 2",
+                                     "exploration.inverse_power must be in (0, inf), got -1"));
 }
 
 TEST(ConfigValidatorTest, TopFractionMeanNeedsTheRandomSearch) {

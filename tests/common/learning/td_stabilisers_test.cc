@@ -1,5 +1,6 @@
 // The stabilisers of the TD update (none is in the paper): the Huber loss, the double-Q and top-fraction-mean
-// bootstrap targets, the global gradient-norm clip and the reward clip, each against a hand computation.
+// bootstrap targets, the global gradient-norm clip, the reward clip and scale, per-sample (n-step) bootstrap
+// discounts and normalised team weights, each against a hand computation or an equivalent update.
 #include <algorithm>
 #include <cmath>
 
@@ -246,6 +247,85 @@ TEST(TdStabilisersTest, TheRewardClipBoundsTheRewardInTheTarget) {
   EXPECT_NEAR(loss, hand, 1e-12);
 }
 
+TEST(TdStabilisersTest, TheRewardScaleMultipliesTheClippedRewardInTheTarget) {
+  auto team = SmallTeam<double>(3, 61);
+  const JointBatch<double> batch = RandomBatch<double>(3, 4, 9, 62);
+  UpdateOptions scaled = ExactMaximizerOptions();
+  scaled.reward_clip = 1.5;
+  scaled.reward_scale = 0.1;
+  // The same update on a batch whose rewards are already clip(r) * 0.1.
+  JointBatch<double> premultiplied = batch;
+  premultiplied.rewards = 0.1 * batch.rewards.array().max(-1.5).min(1.5).matrix();
+  for (UpdateRule rule : {UpdateRule::kRelational, UpdateRule::kIndependent}) {
+    TdUpdater<double> with_scale(scaled, nullptr), without(ExactMaximizerOptions(), nullptr);
+    Rng rng_a(3), rng_b(3);
+    const double a = with_scale.ComputeLossAndGradients(rule, team, batch, kFdWeights, rng_a).loss;
+    const double b = without.ComputeLossAndGradients(rule, team, premultiplied, kFdWeights, rng_b).loss;
+    EXPECT_NEAR(a, b, 1e-12);
+    for (int j = 0; j < 3; ++j) EXPECT_TRUE(with_scale.gradient(j).isApprox(without.gradient(j), 1e-12));
+  }
+}
+
+TEST(TdStabilisersTest, PerSampleBootstrapDiscountsReplaceGamma) {
+  auto team = SmallTeam<double>(3, 63);
+  JointBatch<double> batch = RandomBatch<double>(3, 4, 9, 64);
+  UpdateOptions gamma_half = ExactMaximizerOptions();
+  gamma_half.gamma = 0.5;
+  // Every sample's discount 0.5 with the options' gamma 0.99 is the update with gamma 0.5.
+  JointBatch<double> discounted = batch;
+  discounted.bootstrap_discounts = Vector<double>::Constant(9, 0.5);
+  TdUpdater<double> by_options(gamma_half, nullptr), by_batch(ExactMaximizerOptions(), nullptr);
+  Rng rng_a(4), rng_b(4);
+  const double a = by_options.ComputeLossAndGradients(UpdateRule::kRelational, team, batch, kFdWeights, rng_a).loss;
+  const double b =
+      by_batch.ComputeLossAndGradients(UpdateRule::kRelational, team, discounted, kFdWeights, rng_b).loss;
+  EXPECT_NEAR(a, b, 1e-12);
+  // Discounts of 0 bootstrap nothing, as when every sample is terminal.
+  discounted.bootstrap_discounts.setZero();
+  batch.terminals.setOnes();
+  TdUpdater<double> terminal(ExactMaximizerOptions(), nullptr), zero(ExactMaximizerOptions(), nullptr);
+  Rng rng_c(4), rng_d(4);
+  EXPECT_NEAR(terminal.ComputeLossAndGradients(UpdateRule::kIndependent, team, batch, {}, rng_c).loss,
+              zero.ComputeLossAndGradients(UpdateRule::kIndependent, team, discounted, {}, rng_d).loss, 1e-12);
+}
+
+TEST(TdStabilisersTest, ATeamWeightMeanOfOneMakesPaperBeforeTheSum) {
+  const int agents = 4;
+  QFunctionalSpec spec = testing_util::SmallSpec();
+  auto normalized_team = MakeTeam<double>(agents, spec, AdamOptions{}, Rng(71));
+  auto sum_team = normalized_team;
+  const JointBatch<double> batch = RandomBatch<double>(agents, 4, 9, 72);
+  UpdateOptions normalized = ExactMaximizerOptions();
+  normalized.team_weight_mean = 1;
+  TdUpdater<double> a(normalized, nullptr), b(ExactMaximizerOptions(), nullptr);
+  Rng rng_a(5), rng_b(5);
+  const UpdateDiagnostics da = a.RelationalUpdate(normalized_team, batch, RelationalGraph::PaperBefore(agents), rng_a);
+  const UpdateDiagnostics db = b.RelationalUpdate(sum_team, batch, RelationalGraph::Identity(agents), rng_b);
+  EXPECT_NEAR(da.loss, db.loss, 1e-12);
+  for (int j = 0; j < agents; ++j) {
+    EXPECT_TRUE(normalized_team[j].prediction.network().parameters().isApprox(
+        sum_team[j].prediction.network().parameters(), 1e-12));
+  }
+}
+
+TEST(TdStabilisersTest, ATeamWeightMeanScalesPaperAftersWeightsAndKeepsTheirRatios) {
+  const int agents = 4;
+  // PAPER_AFTER(0): c = (0.4, 4, 4, 4), mean 3.1; with a mean of 0.25 each is multiplied by 0.25 / 3.1.
+  const RelationalGraph after = RelationalGraph::PaperAfter(agents, 0);
+  const double k = 0.25 / 3.1;
+  const std::vector<double> scaled = {0.4 * k, 4 * k, 4 * k, 4 * k};
+  auto team_a = MakeTeam<double>(agents, testing_util::SmallSpec(), AdamOptions{}, Rng(73));
+  auto team_b = team_a;
+  const JointBatch<double> batch = RandomBatch<double>(agents, 4, 9, 74);
+  UpdateOptions mean = ExactMaximizerOptions();
+  mean.team_weight_mean = 0.25;
+  TdUpdater<double> a(mean, nullptr), b(ExactMaximizerOptions(), nullptr);
+  Rng rng_a(6), rng_b(6);
+  const double loss_a = a.RelationalUpdate(team_a, batch, after, rng_a).loss;
+  const double loss_b = b.ComputeLossAndGradients(UpdateRule::kRelational, team_b, batch, scaled, rng_b).loss;
+  EXPECT_NEAR(loss_a, loss_b, 1e-12);
+}
+
 TEST(TdStabilisersTest, TwinMinBootstrapsFromTheSmallerOfTheTwoTargetMaxima) {
   const int agents = 2;
   const auto team = SmallTeam<double>(agents, 61);
@@ -318,6 +398,9 @@ TEST(TdStabilisersTest, OptionsAreValidatedAgainstTheBasisAndTheMaximizer) {
   options.target = BootstrapTarget::kTopFractionMean;
   options.top_fraction = 1.5;
   EXPECT_EQ(options.Validate(basis), "top_fraction must be in (0, 1], got 1.500000");
+  options = UpdateOptions{};
+  options.reward_scale = 0;
+  EXPECT_EQ(options.Validate(basis), "reward_scale must be > 0 and finite, got 0.000000");
 }
 
 }  // namespace

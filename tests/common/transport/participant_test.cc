@@ -163,5 +163,25 @@ TEST(ParticipantFlagsTest, DefaultsStayWhenNoFlagIsGiven) {
   EXPECT_TRUE(options.profile.empty());
 }
 
+TEST(ParticipantFlagsTest, HelpSaysTheDefaultsComeFromTheConfigNotTheStructsValues) {
+  ParticipantOptions options;
+  CLI::App app("test");
+  AddParticipantFlags(&app, &options);
+  const std::string help = app.help();
+  EXPECT_NE(help.find("(default: the config's transport.domain_id)"), std::string::npos) << help;
+  EXPECT_NE(help.find("(default: the config's transport.topic_prefix)"), std::string::npos) << help;
+  EXPECT_EQ(help.find("INT=0"), std::string::npos) << help;
+  EXPECT_EQ(help.find("TEXT=rqf/"), std::string::npos) << help;
+}
+
+TEST(ParticipantFlagsTest, RqfCtlsHelpSaysTheRunDirsLearnerElseTheBuiltInValues) {
+  ParticipantOptions options;
+  CLI::App app("test");
+  AddParticipantFlags(&app, &options, DdsFlagDefaults::kRunDirEndpoint);
+  const std::string help = app.help();
+  EXPECT_NE(help.find("(default: the domain of --run-dir's learner, else 0)"), std::string::npos) << help;
+  EXPECT_NE(help.find("(default: the prefix of --run-dir's learner, else rqf/)"), std::string::npos) << help;
+}
+
 }  // namespace
 }  // namespace rqf::transport

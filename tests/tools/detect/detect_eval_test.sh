@@ -23,10 +23,17 @@ rc=0; "$build/tools/detect/rqf-detect-eval" > /dev/null 2>&1 || rc=$?
 rc=0; "$build/tools/detect/rqf-detect-eval" --checkpoint "$work/none.binpb" > /dev/null 2>&1 || rc=$?
 [ "$rc" -ne 0 ] || { echo "a missing checkpoint: exit 0"; exit 1; }
 echo "usage errors exit 2, a missing checkpoint fails"
+help=$("$build/tools/detect/rqf-detect-eval" --help)
+for text in 'checkpoints/ckpt-*.binpb' '--log-level' '1000000]=400' '10000000]=10000'; do
+  grep -qF -- "$text" <<< "$help" || { echo "--help lacks '$text':"; echo "$help"; exit 1; }
+done
+! grep -qF '*.pb)' <<< "$help" || { echo "--help names *.pb files (they are .binpb): $help"; exit 1; }
+echo "--help names the .binpb checkpoints, --log-level and the defaults"
 
 # The transitions: a header, then 4 rows per env step of every episode (healthy and broken), each case to its end.
 "$build/tools/detect/rqf-detect-eval" --run-dir "$work/run" --modes noisy:0.3 --before 30 --after 5 --healthy 0 \
-  --transitions "$work/t.csv" > "$work/eval2.out"
+  --transitions "$work/t.csv" --log-level warn > "$work/eval2.out" 2> "$work/eval2.err"
+! grep -q 'wrote every transition' "$work/eval2.err" || { echo "--log-level warn still logs info lines"; exit 1; }
 header=$(head -1 "$work/t.csv")
 [[ "$header" == case,mode,broken_agent,episode,step,agent,broken,action_hip,action_ankle,next_hip_velocity,next_ankle_velocity,obs_0,*,obs_41 ]] \
   || { echo "unexpected header: $header"; exit 1; }

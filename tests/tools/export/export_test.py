@@ -154,6 +154,20 @@ class ExportTest(unittest.TestCase):
         for t in model.graph.initializer:
             np.testing.assert_array_equal(arrays[f"agent3.{t.name}"], onnx.numpy_helper.to_array(t))
 
+    def test_an_out_ending_in_npz_is_an_npz_archive_without_format(self):
+        npz_path = os.path.join(self.tmp, "by-name.npz")
+        result = run(EXPORT, "--run-dir", self.run_dir, "--out", npz_path)
+        self.assertEqual(result.returncode, 0, result.stderr)
+        self.assertEqual(np.load(npz_path)["basis_exponents"].shape, (6, 2))
+        self.assertFalse(os.path.exists(os.path.join(self.tmp, "by-name.agent0.npz")))
+
+    def test_a_format_that_contradicts_the_out_name_exits_2_and_writes_nothing(self):
+        out = os.path.join(self.tmp, "contradiction.npz")
+        result = run(EXPORT, "--run-dir", self.run_dir, "--format", "onnx", "--out", out)
+        self.assertEqual(result.returncode, 2, result.stderr)
+        self.assertIn(f"--format onnx contradicts --out {out}", result.stderr)
+        self.assertEqual([n for n in os.listdir(self.tmp) if n.startswith("contradiction")], [])
+
     def test_usage_errors_exit_2(self):
         for argv in ([], ["--run-dir", self.run_dir], ["--run-dir", self.tmp, "--out", "x.onnx"],
                      ["--checkpoint", os.path.join(self.tmp, "none.binpb"), "--out", "x.onnx"],

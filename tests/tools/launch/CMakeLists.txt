@@ -7,3 +7,6 @@ add_dependencies(launch_test rqf-launch rqf-learner rqf-actor)
 
 # The launcher's parts that need no process: the progress line, the ETA, eval.csv's last row.
 rqf_add_test(NAME run_progress_test SOURCES run_progress_test.cc LIBS rqf_launch LABELS unit TIMEOUT 60)
+
+# The launcher's watch for a run that makes no progress while not paused.
+rqf_add_test(NAME stall_watch_test SOURCES stall_watch_test.cc LIBS rqf_launch LABELS unit TIMEOUT 60)

@@ -341,6 +341,24 @@ TEST_F(LaunchTest, InterruptStopsEverythingCleanlyAndResumeFinishesTheRun) {
   ExpectEpisodesNumberedWithoutGaps(train);
   EXPECT_GE(train.rows.size(), 400u);
   EXPECT_GE(train.rows.size(), episodes_at_stop);
+
+  // A resume of the complete run says so and touches nothing: no actor starts, no checkpoint is rewritten.
+  ASSERT_TRUE(std::filesystem::exists(run_dir_ / "complete.json"));
+  std::map<std::string, std::filesystem::file_time_type> written;
+  for (const auto& entry : std::filesystem::directory_iterator(run_dir_ / "checkpoints")) {
+    written[entry.path().filename().string()] = entry.last_write_time();
+  }
+  const auto train_written = std::filesystem::last_write_time(run_dir_ / "train.csv");
+  ChildProcess again(LaunchArgs({}, /*resume=*/true));
+  const std::string already = again.WaitForLine("{\"event\":\"final\"", seconds(30));
+  EXPECT_EQ(again.Wait(seconds(30)), 0);
+  EXPECT_EQ(JsonBool(already, "already_complete"), true) << already;
+  std::map<std::string, std::filesystem::file_time_type> after;
+  for (const auto& entry : std::filesystem::directory_iterator(run_dir_ / "checkpoints")) {
+    after[entry.path().filename().string()] = entry.last_write_time();
+  }
+  EXPECT_EQ(after, written);
+  EXPECT_EQ(std::filesystem::last_write_time(run_dir_ / "train.csv"), train_written);
 }
 
 TEST_F(LaunchTest, MalformedConfigsExitWithTwoAndNameTheField) {

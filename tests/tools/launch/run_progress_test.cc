@@ -62,14 +62,25 @@ TEST(FormatProgressTest, AtTheEndEpisodesBegunBeforeTheEndAreCountedApartAndTheA
   s.global_episodes = 83;
   s.total_episodes = 80;
   s.phase = 1;
-  s.env_steps_per_s = 2000;
+  s.env_steps_per_s = 418;  // the learner's last second: the final test, hardly any env steps
   s.updates_per_s = 200;
+  s.global_env_steps = 12280;
   s.live_actors = 0;
   s.run_complete = true;
   s.seconds = 4.4;
+  // At the end the rate is the mean over the run (12,280 env steps in 4.4 s), and says so.
   EXPECT_EQ(FormatProgress(s, std::nullopt),
-            "episodes 80/80 (100%) +3 begun before the end | 2,000 env steps/s | 200 updates/s | eval - | done | "
+            "episodes 80/80 (100%) +3 begun before the end | 2,791 env steps/s over the run | eval - | done | "
             "in 0:00:04");
+}
+
+TEST(FormatProgressTest, OneActorIsSingular) {
+  ProgressSnapshot s;
+  s.total_episodes = 80;
+  s.phase = 1;
+  s.live_actors = 1;
+  EXPECT_EQ(FormatProgress(s, std::nullopt),
+            "episodes 0/80 (0%) | 0 env steps/s | 0 updates/s | eval - | 1 actor | ETA -");
 }
 
 class ReadLastEvalRowTest : public ::testing::Test {

@@ -47,6 +47,7 @@ TransitionBatch MakeBatch(uint32_t seed, uint32_t steps) {
   batch.config_hash(0xF00DCAFE12345678ull ^ seed);
   batch.actor_id(seed % 5);
   batch.sequence_number(uint64_t(seed) * 3 + 1);
+  batch.env_steps_before(uint64_t(seed) * 50 + 3);
   batch.policy_version(uint64_t(seed) << 33);
   batch.num_agents(4);
   batch.obs_dim(42);
@@ -116,6 +117,7 @@ Control MakeControl(uint32_t seed) {
     credit.actor_id(a);
     credit.env_steps_allowed(1000ull * (a + seed));
     credit.env_steps_received(900ull * (a + seed) + 7);
+    credit.env_steps_lost(40ull * (a + seed) + 1);
     control.insert_credit().push_back(credit);
   }
   control.eval_request().round_id(seed / 2);
@@ -140,7 +142,8 @@ recording::RecordingHeader MakeHeader(const std::string& run_id) {
 
 bool SameBits(const TransitionBatch& a, const TransitionBatch& b) {
   return a.run_id() == b.run_id() && a.config_hash() == b.config_hash() && a.actor_id() == b.actor_id() &&
-         a.sequence_number() == b.sequence_number() && a.policy_version() == b.policy_version() &&
+         a.sequence_number() == b.sequence_number() && a.env_steps_before() == b.env_steps_before() &&
+         a.policy_version() == b.policy_version() &&
          a.num_agents() == b.num_agents() && a.obs_dim() == b.obs_dim() && a.action_dim() == b.action_dim() &&
          a.num_steps() == b.num_steps() && SameFloats(a.obs(), b.obs()) &&
          SameFloats(a.actions(), b.actions()) && SameFloats(a.team_reward(), b.team_reward()) &&

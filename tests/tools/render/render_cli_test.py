@@ -69,7 +69,11 @@ class RenderCliTest(unittest.TestCase):
         self.assertEqual(run(RENDER, "--out", "x.mp4").returncode, 2)  # no run
         self.assertEqual(run(RENDER, "--run-dir", self.run_dir, "--phase", "during", "--out", "x.mp4").returncode, 2)
         missing = os.path.join(self.work, "no-such-run")
-        self.assertEqual(run(RENDER, "--run-dir", missing, "--out", os.path.join(self.work, "x.mp4")).returncode, 2)
+        out = run(RENDER, "--run-dir", missing, "--out", os.path.join(self.work, "x.mp4"))
+        self.assertEqual(out.returncode, 2)
+        self.assertIn("no such directory", out.stderr)  # not "holds no policy"
+        nothing = run(RENDER, "--run-dir", self.run_dir)
+        self.assertIn("nothing to write", nothing.stderr)  # at once, before any rendering
 
 
 if __name__ == "__main__":

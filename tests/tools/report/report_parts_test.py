@@ -156,6 +156,16 @@ class RecoveryTest(unittest.TestCase):
         self.assertIn("| RQF | 100 (1 seed, no CI) | 1 of 2 | seed 1: 100, seed 2: not recovered |", lines)
         self.assertEqual([r["status"] for r in rows], ["recovered", "not recovered"])
 
+    def test_the_interval_of_a_recovery_time_is_clipped_at_zero(self):
+        # Recoveries of 100, 500 and 100 episodes: mean 233, t interval +- 574, which would reach -341.
+        after = {1: [(1100, 100.0)], 2: [(1100, 0.0), (1200, 0.0), (1300, 0.0), (1400, 0.0), (1500, 500.0)],
+                 3: [(1100, 100.0)]}
+        runs = [FakeEvalRun(seed, 1000, self.BEFORE + after[seed]) for seed in (1, 2, 3)]
+        with tempfile.TemporaryDirectory() as tmp:
+            lines = recovery.write_recovery({"IQF": runs}, os.path.join(tmp, "r.md"), os.path.join(tmp, "r.csv"))
+        self.assertIn("| IQF | 233 [0, 807] | 3 of 3 | seed 1: 100, seed 2: 500, seed 3: 100 |", lines)
+        self.assertEqual(recovery.recovery_cell(300.0, 50.0), "300 [250, 350]")
+
 
 class FakeRunDir:
     def __init__(self, run_dir, algorithm, seed):
@@ -233,6 +243,48 @@ class LearnerCurvesTest(unittest.TestCase):
         self.assertEqual(learner_curves.LearnerCurve("b", self.diverging).greedy_square(),
                          {"0": [0.25] * 3, "1": [0.5] * 3})
         self.assertIsNone(learner_curves.LearnerCurve("a", self.stable).greedy_square())
+
+    def test_curves_are_grouped_by_their_label_without_the_seed_one_colour_each(self):
+        self.assertEqual(learner_curves.curve_group("RQF-seed12"), "RQF")
+        self.assertEqual(learner_curves.curve_group("rqf_c0_seed1"), "rqf_c0")
+        self.assertEqual(learner_curves.curve_group("huber"), "huber")
+        colours = learner_curves.group_colours(["a", "b", "c"])
+        self.assertEqual(len(set(colours.values())), 3)
+        many = learner_curves.group_colours([str(k) for k in range(16)])
+        self.assertEqual(len(set(map(str, many.values()))), 16, "no colour repeats under 20 groups")
+
+    def test_many_runs_make_one_legend_entry_per_group_below_the_panels_and_plain_ticks(self):
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+        curves = [learner_curves.LearnerCurve(f"{g}-seed{k}", self.diverging if g == "B" else self.stable)
+                  for g in ("A", "B") for k in (1, 2, 3)]
+        png = os.path.join(self.tmp.name, "learner.png")
+        captured = {}
+        savefig = plt.Figure.savefig
+
+        def capture(fig, *args, **kwargs):
+            captured["fig"] = fig
+            return savefig(fig, *args, **kwargs)
+
+        plt.Figure.savefig = capture
+        try:
+            learner_curves.write_learner_curves(curves, png)
+        finally:
+            plt.Figure.savefig = savefig
+        self.assertTrue(os.path.getsize(png) > 0)
+        fig = captured["fig"]
+        self.assertEqual(len(fig.legends), 1)
+        self.assertTrue(all(ax.get_legend() is None for ax in fig.axes), "no legend over a panel")
+        entries = [t.get_text() for t in fig.legends[0].get_texts()]
+        self.assertEqual(entries[:2], ["A (3 runs)", "B (3 runs)"])
+        # One colour per group: the mean-Q panel's six lines in two colours.
+        colours = {str(line.get_color()) for line in fig.axes[0].get_lines()}
+        self.assertEqual(len(colours), 2)
+        for ax in fig.axes:
+            for label in ax.get_yticklabels():
+                self.assertNotIn("times", label.get_text())
+                self.assertNotIn("^", label.get_text())
 
     def test_divergence_is_the_first_update_whose_loss_passes_the_threshold(self):
         self.assertEqual(learner_curves.LearnerCurve("b", self.diverging).first_update_above("loss", 1e4), 200)

@@ -37,6 +37,23 @@ def report(*args):
                           text=True)
 
 
+def table1_cells(markdown):
+    """Table I's Markdown -> {row label: [before reward, before stable, after reward, after stable]}: each number
+    is read from its own row and column, never by searching the table for it (two cells may print the same
+    mean)."""
+    cells = {}
+    for line in markdown.splitlines():
+        if not line.startswith("| ") or line.startswith("| |"):
+            continue  # not a row, or the header rows (their first cell is empty)
+        row = [cell.strip() for cell in line.strip().strip("|").split("|")]
+        if len(row) == 5:
+            cells[row[0]] = row[1:]
+    return cells
+
+
+TABLE1_COLUMNS = {("before", "reward"): 0, ("before", "stable"): 1, ("after", "reward"): 2, ("after", "stable"): 3}
+
+
 def eval_rows(run_dir):
     with open(os.path.join(run_dir, "eval.csv"), newline="") as f:
         return list(csv.DictReader(f))
@@ -74,8 +91,9 @@ class ReportTest(unittest.TestCase):
         with open(os.path.join(self.out, "table1.csv"), newline="") as f:
             table = {(r["algorithm"], r["phase"], r["metric"]): r for r in csv.DictReader(f)}
         with open(os.path.join(self.out, "table1.md")) as f:
-            markdown = f.read()
+            cells = table1_cells(f.read())
         columns = {"reward": "mean_return", "stable": "stable_fraction"}
+        labels = {"RQF": "RQF (ours, 2 seeds)", "IQF": "IQF (ours, 1 seed)"}
         for algorithm, seeds in (("RQF", (1, 2)), ("IQF", (1,))):
             for phase_index, phase in ((0, "before"), (1, "after")):
                 for metric, column in columns.items():
@@ -86,6 +104,7 @@ class ReportTest(unittest.TestCase):
                         self.assertEqual(len(tests), 1, f"{algorithm} seed {seed} {phase}: one final test")
                         values.append(float(tests[0][column]))
                     row = table[(algorithm, phase, metric)]
+                    printed = cells[labels[algorithm]][TABLE1_COLUMNS[(phase, metric)]]
                     mean = sum(values) / len(values)
                     self.assertAlmostEqual(float(row["mean"]), mean, places=6)
                     self.assertEqual(int(row["n_seeds"]), len(seeds))
@@ -95,23 +114,29 @@ class ReportTest(unittest.TestCase):
                         self.assertAlmostEqual(float(row["ci95"]), ci, delta=1e-4 * max(1.0, ci))
                         # The Markdown rounds to 2 decimals; T975_DOF1 has 6 digits, so compare the printed
                         # interval within that precision rather than as a string (311.525 rounds either way).
-                        printed = re.search(re.escape(f"{mean:.2f} ± ") + r"([0-9.]+)", markdown)
-                        self.assertIsNotNone(printed, f"{mean:.2f} ± ... in Table I")
-                        self.assertAlmostEqual(float(printed.group(1)), ci, delta=0.006 + 1e-4 * ci)
+                        interval = re.fullmatch(r"(-?[0-9.]+) ± ([0-9.]+)", printed)
+                        self.assertIsNotNone(interval, f"{algorithm} {phase} {metric}: {printed!r}")
+                        self.assertAlmostEqual(float(interval.group(1)), mean, delta=0.006 + 1e-6 * abs(mean))
+                        self.assertAlmostEqual(float(interval.group(2)), ci, delta=0.006 + 1e-4 * ci)
                     else:
                         self.assertEqual(row["ci95"], "")
-                        self.assertIn(f"{mean:.2f} (1 seed, no CI)", markdown)
+                        self.assertEqual(printed, f"{mean:.2f} (1 seed, no CI)")
 
     def test_table_carries_the_papers_numbers(self):
         with open(os.path.join(self.out, "table1.md")) as f:
-            markdown = f.read()
-        for cell in ("566.43 ± 15.64", "0.98 ± 0.00", "380.76 ± 217.52", "0.87 ± 0.08", "663.74 ± 48.24",
-                     "0.87 ± 0.05", "732.63 ± 51.19", "0.88 ± 0.05"):
-            self.assertIn(cell, markdown)
+            cells = table1_cells(f.read())
+        self.assertEqual(cells["IQF (paper, 3 runs)"], ["566.43 ± 15.64", "0.98 ± 0.00", "380.76 ± 217.52",
+                                                        "0.87 ± 0.08"])
+        self.assertEqual(cells["RQF (paper, 3 runs)"], ["663.74 ± 48.24", "0.87 ± 0.05", "732.63 ± 51.19",
+                                                        "0.88 ± 0.05"])
 
     def test_fig2_points_are_seed_means_of_the_periodic_rounds(self):
         with open(os.path.join(self.out, "fig2.csv"), newline="") as f:
-            points = {(r["algorithm"], int(r["global_episode"])): r for r in csv.DictReader(f)}
+            rows = list(csv.DictReader(f))
+        # The final tests are markers of their own (final_test 1), at the seeds' mean episode of each phase's test.
+        finals = [r for r in rows if r["final_test"] == "1"]
+        self.assertEqual(len({r["algorithm"] for r in finals}), len({r["algorithm"] for r in rows}))
+        points = {(r["algorithm"], int(r["global_episode"])): r for r in rows if r["final_test"] == "0"}
         by_episode = {}
         for seed in (1, 2):
             for r in eval_rows(self.run_dir("RQF", seed)):
