@@ -12,6 +12,7 @@ add_library(rqf_core
   learning/relational_graph.cc
   learning/td_loss.cc
   learning/td_update.cc
+  learning/observation_normalizer.cc
   blas_threads.cc
   thread_pool.cc
 )

@@ -84,6 +84,53 @@ Status DecodeAgent(const checkpoint::AgentState& state, AgentNetworks<float>* ne
   return Status::Ok();
 }
 
+namespace {
+
+void EncodeStatistics(const ObservationNormalizer::Statistics& statistics, checkpoint::ObservationStatistics* out) {
+  out->set_count(statistics.count);
+  out->mutable_mean()->Assign(statistics.mean.begin(), statistics.mean.end());
+  out->mutable_m2()->Assign(statistics.m2.begin(), statistics.m2.end());
+}
+
+Status DecodeStatistics(const checkpoint::ObservationStatistics& in, int agent, const std::string& what,
+                        ObservationNormalizer* normalizer) {
+  ObservationNormalizer::Statistics statistics{
+      .count = in.count(), .mean = {in.mean().begin(), in.mean().end()}, .m2 = {in.m2().begin(), in.m2().end()}};
+  if (std::string error = normalizer->SetStatistics(agent, std::move(statistics)); !error.empty()) {
+    return DataLossError("agent " + std::to_string(agent) + ": " + what + ": " + error);
+  }
+  return Status::Ok();
+}
+
+}  // namespace
+
+void EncodeNormalizedAgent(int agent, const AgentNetworks<float>& networks, const ObservationNormalizer& normalizer,
+                           const ObservationNormalizer& observed, checkpoint::AgentState* state) {
+  EncodeAgent(agent, networks, state);
+  const Mlp<float>& trained = networks.prediction.network();
+  CopyOut(trained.parameters(), state->mutable_normalized_prediction());
+  const std::vector<float> policy = normalizer.FoldIntoFirstLayer(
+      agent, trained.spec(), std::span<const float>(trained.parameters().data(), size_t(trained.num_parameters())));
+  state->mutable_prediction()->Assign(policy.begin(), policy.end());
+  EncodeStatistics(normalizer.statistics(agent), state->mutable_observation_statistics());
+  EncodeStatistics(observed.statistics(agent), state->mutable_observed_since_update());
+}
+
+Status DecodeNormalizedAgent(const checkpoint::AgentState& state, AgentNetworks<float>* networks,
+                             ObservationNormalizer* normalizer, ObservationNormalizer* observed) {
+  if (!state.has_observation_statistics() || state.normalized_prediction().empty()) {
+    return FailedPreconditionError("agent " + std::to_string(state.agent()) +
+                                   " has no observation statistics (written without "
+                                   "network.observation_normalization), the config normalises");
+  }
+  checkpoint::AgentState trained = state;
+  *trained.mutable_prediction() = state.normalized_prediction();
+  RQF_RETURN_IF_ERROR(DecodeAgent(trained, networks));
+  RQF_RETURN_IF_ERROR(
+      DecodeStatistics(state.observation_statistics(), state.agent(), "observation statistics", normalizer));
+  return DecodeStatistics(state.observed_since_update(), state.agent(), "observed since the update", observed);
+}
+
 std::string EncodeRngState(const Rng::State& state) {
   std::string bytes(32, '\0');
   for (int w = 0; w < 4; ++w) {

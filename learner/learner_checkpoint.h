@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "common/learning/observation_normalizer.h"
 #include "common/learning/relational_graph.h"
 #include "common/learning/td_update.h"
 #include "common/rng.h"
@@ -27,8 +28,17 @@ inline constexpr uint32_t kCheckpointFormatVersion = 1;
 
 // One agent's networks and optimiser state.
 void EncodeAgent(int agent, const AgentNetworks<float>& networks, checkpoint::AgentState* state);
+// network.observation_normalization: as EncodeAgent, with `normalizer`'s statistics of the agent (and
+// `observed`'s, those gathered since), the trained prediction network in normalized_prediction and, in
+// prediction, the policy on raw observations (`normalizer` folded into its first layer; idl/checkpoint.proto).
+void EncodeNormalizedAgent(int agent, const AgentNetworks<float>& networks, const ObservationNormalizer& normalizer,
+                           const ObservationNormalizer& observed, checkpoint::AgentState* state);
 // kFailedPrecondition if the layer sizes or parameter counts differ from `networks`'.
 Status DecodeAgent(const checkpoint::AgentState& state, AgentNetworks<float>* networks);
+// The inverse of EncodeNormalizedAgent: the trained networks, the agent's statistics into `normalizer` and
+// `observed`. A state without statistics (written without normalisation) is a FailedPrecondition error.
+Status DecodeNormalizedAgent(const checkpoint::AgentState& state, AgentNetworks<float>* networks,
+                             ObservationNormalizer* normalizer, ObservationNormalizer* observed);
 
 // rqf::Rng's four 64-bit words, little-endian (32 bytes).
 std::string EncodeRngState(const Rng::State& state);

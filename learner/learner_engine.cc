@@ -187,6 +187,10 @@ LearnerEngine::LearnerEngine(const config::RunConfig& config, LearnerEngineOptio
       update_graph_(RelationalGraph::Identity(options_.shape.num_agents)),
       eval_(config.evaluation().every_episodes(), config.evaluation().episodes_per_round(),
             config.evaluation().trajectories_to_keep(), config.evaluation().final_test_episodes()) {
+  if (config.network().observation_normalization()) {
+    normalizer_.emplace(options_.shape.num_agents, options_.shape.observation_dim);
+    observed_.emplace(options_.shape.num_agents, options_.shape.observation_dim);
+  }
   std::lock_guard<std::mutex> lock(mu_);
   RefreshUpdateGraphLocked();
 }
@@ -216,6 +220,10 @@ std::optional<RejectReason> LearnerEngine::Ingest(const TransitionBatch& batch) 
   // Step t of the batch is, per field, one contiguous (dim x num_agents) column-major block.
   auto insert = [&](int64_t t) {
     using ConstMap = Eigen::Map<const Matrix<float>>;
+    if (observed_) {
+      std::lock_guard<std::mutex> observed_lock(observed_mu_);
+      observed_->Observe(ConstMap(batch.obs().data() + t * obs_block, shape.observation_dim, shape.num_agents));
+    }
     episode_chains_.Insert(
         &replay_, batch.actor_id(),
         ConstMap(batch.obs().data() + t * obs_block, shape.observation_dim, shape.num_agents),
@@ -636,6 +644,17 @@ void LearnerEngine::RunOneUpdateLocked() {
   }
   replay_.Sample(config_.learner().batch_size(), sample_rng_, &batch_,
                  NStepReturns{.n = config_.learner().n_step(), .gamma = config_.learner().gamma()});
+  if (normalizer_) {
+    {
+      std::lock_guard<std::mutex> observed_lock(observed_mu_);
+      normalizer_->Merge(*observed_);
+      observed_->Clear();
+    }
+    for (int j = 0; j < batch_.num_agents(); ++j) {
+      normalizer_->Normalize(j, &batch_.observations[size_t(j)]);
+      normalizer_->Normalize(j, &batch_.next_observations[size_t(j)]);
+    }
+  }
   std::vector<AgentNetworks<float>>* twin = twin_team_.empty() ? nullptr : &twin_team_;
   UpdateDiagnostics diagnostics = algorithm_ == config::LearnerConfig::IQF
                                       ? updater_.IndependentUpdate(team_, batch_, update_rng_, twin)
@@ -709,14 +728,20 @@ Params LearnerEngine::WeightsLocked(uint64_t version) const {
     std::lock_guard<std::mutex> lock(mu_);
     params.update_count(uint64_t(TotalUpdatesLocked()));
   }
-  for (const AgentNetworks<float>& agent : team_) {
+  for (int j = 0; j < int(team_.size()); ++j) {
     AgentWeights weights;
-    const MlpSpec& spec = agent.prediction.network().spec();
+    const Mlp<float>& network = team_[size_t(j)].prediction.network();
+    const MlpSpec& spec = network.spec();
     weights.layer_sizes().push_back(uint32_t(spec.input_dim));
     for (int h : spec.hidden_sizes) weights.layer_sizes().push_back(uint32_t(h));
     weights.layer_sizes().push_back(uint32_t(spec.output_dim));
-    const Vector<float>& p = agent.prediction.network().parameters();
-    weights.values().assign(p.data(), p.data() + p.size());
+    const Vector<float>& p = network.parameters();
+    if (normalizer_) {
+      // The actors act on raw observations: the normalisation the network was trained with, folded in.
+      weights.values() = normalizer_->FoldIntoFirstLayer(j, spec, std::span<const float>(p.data(), size_t(p.size())));
+    } else {
+      weights.values().assign(p.data(), p.data() + p.size());
+    }
     params.agents().push_back(std::move(weights));
   }
   return params;
@@ -986,7 +1011,14 @@ Status LearnerEngine::FillCheckpoint(checkpoint::Checkpoint* checkpoint, learner
     sidecar.set_limiter_updates(limiter_.updates());
     if (metrics_) RQF_RETURN_IF_ERROR(metrics_->Flush());
   }
-  for (int j = 0; j < int(team_.size()); ++j) EncodeAgent(j, team_[j], ckpt.add_agents());
+  if (normalizer_) {
+    std::lock_guard<std::mutex> observed_lock(observed_mu_);
+    for (int j = 0; j < int(team_.size()); ++j) {
+      EncodeNormalizedAgent(j, team_[j], *normalizer_, *observed_, ckpt.add_agents());
+    }
+  } else {
+    for (int j = 0; j < int(team_.size()); ++j) EncodeAgent(j, team_[j], ckpt.add_agents());
+  }
   for (int j = 0; j < int(twin_team_.size()); ++j) EncodeAgent(j, twin_team_[j], ckpt.add_twin_agents());
   checkpoint::RngState* rng = ckpt.add_rng();
   rng->set_name(kSampleRngName);
@@ -1094,7 +1126,15 @@ Status LearnerEngine::Restore(const std::filesystem::path& checkpoint_file) {
   }
   // Decode into copies first so that a bad agent leaves the team as it was.
   std::vector<AgentNetworks<float>> team = team_;
-  for (int j = 0; j < int(team.size()); ++j) RQF_RETURN_IF_ERROR(DecodeAgent(ckpt.agents(j), &team[j]));
+  std::optional<ObservationNormalizer> normalizer = normalizer_, observed = observed_;
+  for (int j = 0; j < int(team.size()); ++j) {
+    if (normalizer) {
+      RQF_RETURN_IF_ERROR(
+          DecodeNormalizedAgent(ckpt.agents(j), &team[j], &*normalizer, &*observed).Annotate(where));
+    } else {
+      RQF_RETURN_IF_ERROR(DecodeAgent(ckpt.agents(j), &team[j]));
+    }
+  }
   std::vector<AgentNetworks<float>> twin_team = twin_team_;
   for (int j = 0; j < int(twin_team.size()); ++j) {
     RQF_RETURN_IF_ERROR(DecodeAgent(ckpt.twin_agents(j), &twin_team[j]));
@@ -1128,6 +1168,11 @@ Status LearnerEngine::Restore(const std::filesystem::path& checkpoint_file) {
       schedule_.Restore(ckpt.schedule().next_event(), ckpt.schedule().phase(), malfunctions, graph)
           .Annotate(where));
   team_ = std::move(team);
+  normalizer_ = std::move(normalizer);
+  if (observed) {
+    std::lock_guard<std::mutex> observed_lock(observed_mu_);
+    observed_ = std::move(observed);
+  }
   twin_team_ = std::move(twin_team);
   sample_rng_.set_state(rngs[kSampleRngName]);
   update_rng_.set_state(rngs[kUpdateRngName]);

@@ -43,6 +43,7 @@
 #include <string>
 #include <vector>
 
+#include "common/learning/observation_normalizer.h"
 #include "common/learning/relational_graph.h"
 #include "common/rng.h"
 #include "common/status.h"
@@ -306,9 +307,17 @@ class LearnerEngine {
   Rng sample_rng_;  // replay sampling
   Rng update_rng_;  // the updater's (random-search candidates)
   JointBatch<float> batch_;
+  // network.observation_normalization: the statistics the updates normalise with and the published weights
+  // fold in (common/learning/observation_normalizer.h); they take in observed_ at each update. Else empty.
+  std::optional<ObservationNormalizer> normalizer_;
   int64_t last_publish_updates_ = 0;
   int64_t last_checkpoint_updates_ = 0;
   bool publish_pending_ = true;  // publish at the next MaybeWeights (start, restore)
+
+  // The accepted observations since the last update (network.observation_normalization; else empty),
+  // gathered by Ingest. Guarded by observed_mu_ (lock order: update_mu_ before observed_mu_).
+  mutable std::mutex observed_mu_;
+  std::optional<ObservationNormalizer> observed_;
 
   // Bookkeeping. Guarded by mu_.
   mutable std::mutex mu_;

@@ -4,6 +4,8 @@ rqf_add_test(NAME mlp_test SOURCES learning/mlp_test.cc LIBS rqf_core LABELS uni
 rqf_add_test(NAME bf16_matmul_test SOURCES learning/bf16_matmul_test.cc LIBS rqf_core LABELS unit)
 rqf_add_test(NAME mlp_bf16_test SOURCES learning/mlp_bf16_test.cc LIBS rqf_core LABELS unit)
 rqf_add_test(NAME td_update_bf16_test SOURCES learning/td_update_bf16_test.cc LIBS rqf_core LABELS unit)
+rqf_add_test(NAME observation_normalizer_test SOURCES learning/observation_normalizer_test.cc LIBS rqf_core
+             LABELS unit)
 rqf_add_test(NAME adam_test SOURCES learning/adam_test.cc LIBS rqf_core LABELS unit)
 rqf_add_test(NAME action_maximizer_test SOURCES learning/action_maximizer_test.cc LIBS rqf_core LABELS unit)
 rqf_add_test(NAME relational_graph_test SOURCES learning/relational_graph_test.cc LIBS rqf_core LABELS unit)

@@ -55,6 +55,40 @@ TEST(LearnerCheckpointTest, RefusesAnAgentOfAnotherShape) {
   EXPECT_EQ(DecodeAgent(state, &other[0]).code(), StatusCode::kFailedPrecondition);
 }
 
+TEST(LearnerCheckpointTest, ANormalizedAgentKeepsItsTrainedNetworkAndStatisticsAndShowsThePolicyOnRawInputs) {
+  auto team = MakeTeam<float>(1, SmallSpec(), AdamOptions{}, Rng(1));
+  ObservationNormalizer normalizer(1, 42), observed(1, 42);
+  Rng rng(5);
+  for (int t = 0; t < 50; ++t) {
+    Matrix<float> x(42, 1);
+    for (int i = 0; i < 42; ++i) x(i, 0) = float(i * 0.1 + rng.Normal());
+    (t < 40 ? normalizer : observed).Observe(x);
+  }
+  checkpoint::AgentState state;
+  EncodeNormalizedAgent(0, team[0], normalizer, observed, &state);
+  EXPECT_EQ(state.observation_statistics().count(), 40);
+  EXPECT_EQ(state.observed_since_update().count(), 10);
+  const std::vector<float> policy = normalizer.FoldIntoFirstLayer(
+      0, team[0].prediction.network().spec(),
+      std::span<const float>(team[0].prediction.network().parameters().data(),
+                             size_t(team[0].prediction.network().num_parameters())));
+  EXPECT_EQ(std::vector<float>(state.prediction().begin(), state.prediction().end()), policy);
+
+  auto other = MakeTeam<float>(1, SmallSpec(), AdamOptions{}, Rng(2));
+  ObservationNormalizer restored(1, 42), restored_observed(1, 42);
+  ASSERT_TRUE(DecodeNormalizedAgent(state, &other[0], &restored, &restored_observed).ok());
+  EXPECT_TRUE(other[0].prediction.network().parameters() == team[0].prediction.network().parameters());
+  EXPECT_EQ(restored.statistics(0).mean, normalizer.statistics(0).mean);
+  EXPECT_EQ(restored.statistics(0).m2, normalizer.statistics(0).m2);
+  EXPECT_EQ(restored_observed.statistics(0).count, 10);
+
+  checkpoint::AgentState plain;
+  EncodeAgent(0, team[0], &plain);
+  const Status refused = DecodeNormalizedAgent(plain, &other[0], &restored, &restored_observed);
+  EXPECT_EQ(refused.code(), StatusCode::kFailedPrecondition);
+  EXPECT_NE(refused.message().find("has no observation statistics"), std::string::npos);
+}
+
 TEST(LearnerCheckpointTest, RngStatesAndGraphsRoundTrip) {
   Rng rng(99);
   rng.Next();

@@ -618,6 +618,67 @@ TEST(LearnerEngineTest, ATwinMinLearnerCheckpointsItsSecondNetworksAndResumesExa
   std::filesystem::remove_all(run_dir);
 }
 
+TEST(LearnerEngineTest, WithObservationNormalizationItPublishesThePolicyOnRawObservationsAndResumesExactly) {
+  const auto run_dir = TempRunDir("normalized");
+  const config::RunConfig config = SmallConfig(R"pb(network { observation_normalization: true })pb");
+  auto straight = MakeEngine(config);
+  const auto stream = MakeStream(straight->config_hash(), 60, 13);
+  const size_t half = stream.size() / 2;
+  Feed(*straight, stream, 0, stream.size());
+  std::filesystem::path written_path;
+  Params published;
+  {
+    auto first = MakeEngine(config, run_dir, /*snapshot_replay=*/true);
+    Feed(*first, stream, 0, half);
+    auto written = first->WriteCheckpoint();
+    ASSERT_TRUE(written.ok()) << written.status().ToString();
+    written_path = *written;
+    published = first->CurrentWeights();
+  }
+  checkpoint::Checkpoint ckpt;
+  ASSERT_TRUE(ReadProtoFile(written_path, &ckpt).ok());
+  ASSERT_EQ(ckpt.agents_size(), 4);
+  for (int j = 0; j < 4; ++j) {
+    const checkpoint::AgentState& agent = ckpt.agents(j);
+    EXPECT_GT(agent.observation_statistics().count(), 100) << "agent " << j;
+    // The checkpoint's policy is what the actors were sent: the trained network with the normalisation folded in.
+    EXPECT_TRUE(std::equal(agent.prediction().begin(), agent.prediction().end(),
+                           published.agents()[size_t(j)].values().begin(), published.agents()[size_t(j)].values().end()));
+    ASSERT_EQ(agent.normalized_prediction_size(), agent.prediction_size());
+    EXPECT_FALSE(std::equal(agent.prediction().begin(), agent.prediction().end(),
+                            agent.normalized_prediction().begin()));
+  }
+  // The folded policy on raw observations is the trained network on normalised ones.
+  const MlpSpec& spec = straight->team()[0].prediction.network().spec();
+  Mlp<float> trained(spec), policy(spec);
+  std::copy(ckpt.agents(2).normalized_prediction().begin(), ckpt.agents(2).normalized_prediction().end(),
+            trained.parameters().data());
+  std::copy(ckpt.agents(2).prediction().begin(), ckpt.agents(2).prediction().end(), policy.parameters().data());
+  ObservationNormalizer normalizer(4, spec.input_dim);
+  const checkpoint::ObservationStatistics& stats = ckpt.agents(2).observation_statistics();
+  ASSERT_EQ(normalizer.SetStatistics(2, {.count = stats.count(),
+                                         .mean = {stats.mean().begin(), stats.mean().end()},
+                                         .m2 = {stats.m2().begin(), stats.m2().end()}}),
+            "");
+  const Matrix<float> raw = 3 * Matrix<float>::Random(spec.input_dim, 16);
+  Matrix<float> normalised = raw;
+  normalizer.Normalize(2, &normalised);
+  MlpWorkspace<float> on_raw, on_normalised;
+  policy.Forward(raw, &on_raw);
+  trained.Forward(normalised, &on_normalised);
+  EXPECT_LT((on_raw.output() - on_normalised.output()).cwiseAbs().maxCoeff(), 1e-4f);
+
+  auto resumed = MakeEngine(config, run_dir, /*snapshot_replay=*/true);
+  const Status restored = resumed->Restore(written_path);
+  ASSERT_TRUE(restored.ok()) << restored.ToString();
+  Feed(*resumed, stream, half, stream.size());
+  EXPECT_GT(resumed->Stats().updates, 0);
+  ExpectSameTeam(*straight, *resumed);
+  const Params a = straight->CurrentWeights(), b = resumed->CurrentWeights();
+  EXPECT_EQ(a.agents()[0].values(), b.agents()[0].values());
+  std::filesystem::remove_all(run_dir);
+}
+
 TEST(LearnerEngineTest, ResumingWithoutAReplaySnapshotContinuesTheCountersAndWarmsUpAgain) {
   const auto run_dir = TempRunDir("noreplay");
   const config::RunConfig config = SmallConfig();

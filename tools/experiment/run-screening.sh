@@ -84,6 +84,22 @@ declare -A variants=(
   [iqf_str_huber_r001_tau005]="learner.algorithm=IQF learner.loss=HUBER learner.reward_scale=0.01 learner.tau=0.005"
   [str_huber_r001_lr1e3]="learner.loss=HUBER learner.reward_scale=0.01 learner.learning_rate=0.001"
   [iqf_str_huber_r001_lr1e3]="learner.algorithm=IQF learner.loss=HUBER learner.reward_scale=0.01 learner.learning_rate=0.001"
+  # Stage (b): the best settings again, seeds 1-3, each with a 1,000-episode greedy final test at episode 5,000
+  # (issue 20's targets: stable fraction >= 0.87, return >= +150), and the levers screened after stage (a).
+  [strb_d10_n3]="learner.loss=HUBER learner.huber_delta=10 learner.n_step=3 evaluation.final_test_episodes=1000"
+  [iqf_strb_d10_n3]="learner.algorithm=IQF learner.loss=HUBER learner.huber_delta=10 learner.n_step=3 evaluation.final_test_episodes=1000"
+  [strb_d10]="learner.loss=HUBER learner.huber_delta=10 evaluation.final_test_episodes=1000"
+  [iqf_strb_d10]="learner.algorithm=IQF learner.loss=HUBER learner.huber_delta=10 evaluation.final_test_episodes=1000"
+  [str_d10_n3_obsnorm]="learner.loss=HUBER learner.huber_delta=10 learner.n_step=3 network.observation_normalization=true"
+  [iqf_str_d10_n3_obsnorm]="learner.algorithm=IQF learner.loss=HUBER learner.huber_delta=10 learner.n_step=3 network.observation_normalization=true"
+  [str_d10_n5]="learner.loss=HUBER learner.huber_delta=10 learner.n_step=5"
+  [iqf_str_d10_n5]="learner.algorithm=IQF learner.loss=HUBER learner.huber_delta=10 learner.n_step=5"
+  [str_d10_n3_g095]="learner.loss=HUBER learner.huber_delta=10 learner.n_step=3 learner.gamma=0.95"
+  [iqf_str_d10_n3_g095]="learner.algorithm=IQF learner.loss=HUBER learner.huber_delta=10 learner.n_step=3 learner.gamma=0.95"
+  [str_d10_n3_tau005]="learner.loss=HUBER learner.huber_delta=10 learner.n_step=3 learner.tau=0.005"
+  [iqf_str_d10_n3_tau005]="learner.algorithm=IQF learner.loss=HUBER learner.huber_delta=10 learner.n_step=3 learner.tau=0.005"
+  [str_d10_n3_upd5]="learner.loss=HUBER learner.huber_delta=10 learner.n_step=3 learner.env_steps_per_update=5"
+  [iqf_str_d10_n3_upd5]="learner.algorithm=IQF learner.loss=HUBER learner.huber_delta=10 learner.n_step=3 learner.env_steps_per_update=5"
   [str_huber_r001_upd5]="learner.loss=HUBER learner.reward_scale=0.01 learner.env_steps_per_update=5"
   [iqf_str_huber_r001_upd5]="learner.algorithm=IQF learner.loss=HUBER learner.reward_scale=0.01 learner.env_steps_per_update=5"
 )

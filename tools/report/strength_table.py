@@ -12,7 +12,10 @@ from its CSVs:
   - speed: the mean forward speed of the last 500 training episodes, r_forward / length (m/s: r_forward is the
     episode's sum of Δx/dt, so its per-step mean is the mean velocity; train.csv);
   - flips/100: training episodes that ended upside down per 100, over the last 1,000 training episodes;
-  - max loss: the largest logged loss (learner.csv), in the run's reward units (scaled by learner.reward_scale).
+  - max loss: the largest logged loss (learner.csv), in the run's reward units (scaled by learner.reward_scale);
+  - final stable, final return: the greedy stable fraction and mean return of the final test before any
+    malfunction (evaluation.final_test_episodes, e.g. 1,000 episodes at episode 5,000), "–" for a run without
+    one (a run that had none in the seeds' mean: the mean is over the seeds that have one).
 --up-to-episode N reads each run as if it had stopped at training episode N (rounds, training episodes and
 learner.csv rows up to there): the first phase of a longer run, e.g. a scaled run's 5,000 episodes before its
 malfunction.
@@ -68,10 +71,16 @@ class StrengthRow:
         learner = [r for r in learner if up_to_episode is None or int(r["env_steps"]) <= steps] or learner[:1]
         self.updates = int(learner[-1]["updates"])
         self.max_loss = max(v for v in (float(r["loss"]) for r in learner) if math.isfinite(v))
+        final = self.run.final_test(0)
+        if final is not None and up_to_episode is not None and final.global_episode > up_to_episode:
+            final = None
+        self.final_stable = final.stable_fraction if final is not None else math.nan
+        self.final_return = final.mean_return if final is not None else math.nan
 
 
 METRICS = (("stable", "stable (last 5)", 2), ("greedy_return", "return (last 5)", 1), ("speed", "speed m/s", 2),
-           ("flips_per_100", "flips/100 train", 1), ("max_loss", "max loss", 3))
+           ("flips_per_100", "flips/100 train", 1), ("max_loss", "max loss", 3),
+           ("final_stable", "final test stable", 2), ("final_return", "final test return", 1))
 
 
 def fmt(value, digits):
@@ -87,7 +96,10 @@ def summary(rows):
         groups.setdefault((r.label, r.algorithm), []).append(r)
     out = []
     for (label, algorithm), members in groups.items():
-        stats = {m: mean_ci95([getattr(r, m) for r in members])[:2] for m, _, _ in METRICS}
+        stats = {}
+        for m, _, _ in METRICS:
+            values = [getattr(r, m) for r in members if not math.isnan(getattr(r, m))]
+            stats[m] = mean_ci95(values)[:2] if values else (math.nan, None)
         out.append((label, algorithm, sorted(r.seed for r in members), stats))
     return out
 

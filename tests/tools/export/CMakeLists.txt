@@ -8,3 +8,6 @@ rqf_add_test(NAME export_format_test SOURCES export_format_test.cc LIBS rqf_poli
 add_test(NAME export_test COMMAND ${RQF_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/export_test.py)
 set_tests_properties(export_test PROPERTIES LABELS integration TIMEOUT 300
                      ENVIRONMENT "RQF_TRAIN=${CMAKE_BINARY_DIR}/tools/train/rqf-train;RQF_EXPORT=${CMAKE_BINARY_DIR}/tools/export/rqf-export;RQF_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+add_test(NAME export_normalized_test COMMAND ${RQF_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/export_normalized_test.py)
+set_tests_properties(export_normalized_test PROPERTIES LABELS integration TIMEOUT 300
+                     ENVIRONMENT "RQF_TRAIN=${CMAKE_BINARY_DIR}/tools/train/rqf-train;RQF_EXPORT=${CMAKE_BINARY_DIR}/tools/export/rqf-export;RQF_SOURCE_DIR=${PROJECT_SOURCE_DIR}")

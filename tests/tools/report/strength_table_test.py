@@ -20,8 +20,9 @@ TRAIN_HEADER = ("global_episode", "actor", "return", "length", "flipped", "r_sta
                 "r_flip_penalty", "epsilon", "policy_version", "malfunction", "phase")
 
 
-def write_run(directory, seed, algorithm, offset):
-    """20 episodes of 10 steps; rounds every 2 episodes; the values shift by `offset` from seed to seed."""
+def write_run(directory, seed, algorithm, offset, final_test=None):
+    """20 episodes of 10 steps; rounds every 2 episodes; the values shift by `offset` from seed to seed.
+    final_test = (stable, return): a final-test row at episode 20 after the rounds."""
     os.makedirs(directory)
     with open(os.path.join(directory, "run_id"), "w") as f:
         f.write(f"run-{seed}\n")
@@ -32,6 +33,8 @@ def write_run(directory, seed, algorithm, offset):
         w.writerow(EVAL_HEADER)
         for n in range(1, 11):  # rounds at episodes 2, 4, ..., 20: return 10 n + offset, stable n / 10
             w.writerow([n, 2 * n, n, 5, 10.0 * n + offset, 1, 1, n / 10, 10, 0, 0])
+        if final_test is not None:
+            w.writerow([11, 20, 10, 100, final_test[1], 1, 1, final_test[0], 10, 1, 0])
     with open(os.path.join(directory, "train.csv"), "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(TRAIN_HEADER)
@@ -48,9 +51,9 @@ class StrengthTableTest(unittest.TestCase):
     def setUp(self):
         self.tmp = tempfile.TemporaryDirectory(prefix="rqf-strength-")
         self.runs = {}
-        for seed, offset in ((1, 0.0), (2, 2.0)):
+        for seed, offset, final in ((1, 0.0, (0.9, 150.0)), (2, 2.0, (0.8, 130.0))):
             path = os.path.join(self.tmp.name, f"rqf-seed{seed}")
-            write_run(path, seed, "RQF", offset)
+            write_run(path, seed, "RQF", offset, final)
             self.runs[seed] = path
         self.iqf = os.path.join(self.tmp.name, "iqf-seed1")
         write_run(self.iqf, 1, "IQF", 0.0)
@@ -87,6 +90,16 @@ class StrengthTableTest(unittest.TestCase):
         self.assertIn("| x | RQF | 1, 2 | ", md)
         self.assertIn("81.0 ± 12.7", md)
         self.assertIn("| x | IQF | 1 | ", md)
+
+    def test_the_final_test_is_read_apart_from_the_periodic_rounds_and_is_absent_where_a_run_had_none(self):
+        rows, md = self.rows()
+        self.assertAlmostEqual(float(rows[0]["final_stable"]), 0.9)
+        self.assertAlmostEqual(float(rows[0]["final_return"]), 150.0)
+        self.assertAlmostEqual(float(rows[0]["greedy_return"]), 80.0)  # the final test is not a periodic round
+        self.assertEqual(rows[2]["final_stable"], "nan")  # the IQF run had no final test
+        # Returns 150 and 130: mean 140, half-width 12.706 * 14.142 / 1.4142 = 127.1; stable 0.85 ± 0.64.
+        self.assertIn("| 0.85 ± 0.64 | 140.0 ± 127.1 |", md)
+        self.assertTrue(md.rstrip().splitlines()[-1].endswith("| – | – |"), md)
 
     def test_up_to_an_episode_reads_the_run_as_if_it_had_stopped_there(self):
         rows, _ = self.rows("--up-to-episode", "10")
