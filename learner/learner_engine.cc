@@ -1139,9 +1139,22 @@ Status LearnerEngine::Restore(const std::filesystem::path& checkpoint_file) {
   for (int j = 0; j < int(twin_team.size()); ++j) {
     RQF_RETURN_IF_ERROR(DecodeAgent(ckpt.twin_agents(j), &twin_team[j]));
   }
-  const bool with_replay = sidecar.has_replay_snapshot() && options_.snapshot_replay;
+  bool with_replay = sidecar.has_replay_snapshot() && options_.snapshot_replay;
   if (with_replay) {
-    RQF_RETURN_IF_ERROR(ReplaySnapshot::Read(paths.replay, &replay_).Annotate(where));
+    // A damaged or missing snapshot costs the replay, not the run: the weights, counters and schedule of a
+    // whole checkpoint are resumed with an empty replay that warms up again. (Read leaves the buffer as it
+    // was when it fails.)
+    const Status read = ReplaySnapshot::Read(paths.replay, &replay_);
+    if (read.code() == StatusCode::kDataLoss || read.code() == StatusCode::kNotFound) {
+      spdlog::warn("learner: {}: the replay snapshot is unusable ({}); resuming with an empty replay, which "
+                   "warms up again ({} env steps)",
+                   where, read.message(), config_.learner().warmup_env_steps());
+      with_replay = false;
+    } else {
+      RQF_RETURN_IF_ERROR(read.Annotate(where));
+    }
+  }
+  if (with_replay) {
     if (replay_.inserted() != sidecar.limiter_inserted()) {
       return DataLossError(where + ": the replay snapshot holds " + std::to_string(replay_.inserted()) +
                            " inserts, the checkpoint counts " + std::to_string(sidecar.limiter_inserted()));

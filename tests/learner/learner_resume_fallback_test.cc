@@ -1,5 +1,6 @@
 // A learner resumed over a damaged newest checkpoint (bytes flipped, cut short, sidecar gone) continues
-// from the newest whole one instead of loading corrupt weights or giving up; with none whole it refuses.
+// from the newest whole one instead of loading corrupt weights or giving up; with none whole it refuses. A
+// damaged replay snapshot costs the replay only.
 #include <unistd.h>
 
 #include <filesystem>
@@ -20,10 +21,11 @@ using testing::kRunId;
 using testing::MakeBatch;
 using testing::SmallConfig;
 
-std::unique_ptr<LearnerEngine> MakeEngine(const std::filesystem::path& run_dir) {
+std::unique_ptr<LearnerEngine> MakeEngine(const std::filesystem::path& run_dir, bool snapshot_replay = false) {
   LearnerEngineOptions options;
   options.run_id = kRunId;
   options.run_dir = run_dir;
+  options.snapshot_replay = snapshot_replay;
   auto engine = LearnerEngine::Create(SmallConfig(), options);
   EXPECT_TRUE(engine.ok()) << engine.status().ToString();
   return std::move(engine).value();
@@ -35,12 +37,12 @@ struct TwoCheckpoints {
   int64_t older_updates = 0, newer_updates = 0;
 };
 
-TwoCheckpoints WriteTwoCheckpoints(const std::string& name) {
+TwoCheckpoints WriteTwoCheckpoints(const std::string& name, bool snapshot_replay = false) {
   TwoCheckpoints run;
   run.run_dir =
       std::filesystem::temp_directory_path() / ("rqf_fallback_" + name + "_" + std::to_string(::getpid()));
   std::filesystem::remove_all(run.run_dir);
-  auto engine = MakeEngine(run.run_dir);
+  auto engine = MakeEngine(run.run_dir, snapshot_replay);
   Rng rng(5);
   uint64_t sequence = 0;
   for (int b = 0; b < 12; ++b)
@@ -93,6 +95,29 @@ TEST(LearnerResumeFallbackTest, ANewestCheckpointWithoutItsSidecarResumesFromThe
   auto resumed = MakeEngine(run.run_dir);
   ASSERT_TRUE(resumed->RestoreLatest().ok());
   EXPECT_EQ(resumed->Stats().updates, run.older_updates);
+  std::filesystem::remove_all(run.run_dir);
+}
+
+TEST(LearnerResumeFallbackTest, ADamagedReplaySnapshotResumesTheCheckpointWithAnEmptyReplayThatWarmsUpAgain) {
+  const TwoCheckpoints run = WriteTwoCheckpoints("replay", /*snapshot_replay=*/true);
+  const std::filesystem::path replay = CheckpointPathsFor(run.newer).replay;
+  ASSERT_TRUE(std::filesystem::exists(replay));
+  std::string bytes = ReadBytes(replay);
+  for (size_t i = bytes.size() / 2; i < bytes.size() / 2 + 8; ++i) bytes[i] = char(~bytes[i]);
+  WriteBytes(replay, bytes);
+  auto resumed = MakeEngine(run.run_dir, /*snapshot_replay=*/true);
+  const Status status = resumed->RestoreLatest();
+  ASSERT_TRUE(status.ok()) << status.ToString();
+  const LearnerStats stats = resumed->Stats();
+  EXPECT_EQ(stats.updates, run.newer_updates);  // the newest checkpoint's weights and counters
+  EXPECT_EQ(stats.env_steps, 600);
+  EXPECT_EQ(stats.replay_size, 0);
+  // Actor 0 continues its sequence: 100 env steps of warm-up again before the next update.
+  Rng rng(6);
+  ASSERT_EQ(resumed->Ingest(MakeBatch(resumed->config_hash(), 0, 24, 100, rng)), std::nullopt);
+  EXPECT_EQ(resumed->Stats().updates, run.newer_updates);
+  ASSERT_EQ(resumed->Ingest(MakeBatch(resumed->config_hash(), 0, 25, 20, rng)), std::nullopt);
+  EXPECT_EQ(resumed->Stats().updates, run.newer_updates + 2);
   std::filesystem::remove_all(run.run_dir);
 }
 
