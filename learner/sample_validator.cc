@@ -107,7 +107,9 @@ std::optional<RejectReason> SampleValidator::Check(const TransitionBatch& batch)
       if (!is_new && sequence < ledger.next_sequence) {  // sequence 0 again: a new actor process
         ledger.OnRestart();
         restarted = true;
-      } else if (!is_new && sequence > ledger.next_sequence) {
+      } else if (sequence > ledger.next_sequence) {
+        // A first batch of sequence S from an actor this learner has not heard: batches 0..S-1 were sent
+        // before it matched the actor's writer (or while it was down) and never arrived.
         batches_gap = sequence - ledger.next_sequence;
         ledger.batches_lost += int64_t(batches_gap);
       }
@@ -125,10 +127,15 @@ std::optional<RejectReason> SampleValidator::Check(const TransitionBatch& batch)
   if (batches_gap > 0 || steps_lost > 0) {
     int64_t suppressed = 0;
     if (log_throttle_.ShouldLog("lost_batches", &suppressed)) {
-      spdlog::warn("learner: actor {}: {} batches ({} env steps) before sequence {} were lost on the way; the insert "
-                   "credit counts them as lost ({} env steps lost from this actor so far; {} more such reports since "
-                   "the last)",
-                   batch.actor_id(), batches_gap, steps_lost, sequence, actor_steps_lost, suppressed);
+      const std::string what = batches_gap > 0
+          ? fmt::format("{} batches ({} env steps) before sequence {} were lost on the way", batches_gap, steps_lost,
+                        sequence)
+          : fmt::format("{} env steps before sequence {} never arrived, though no batch number is missing (the "
+                        "actor counts them as sent)",
+                        steps_lost, sequence);
+      spdlog::warn("learner: actor {}: {}; the insert credit counts them as lost ({} env steps lost from this actor "
+                   "so far; {} more such reports since the last)",
+                   batch.actor_id(), what, actor_steps_lost, suppressed);
     }
   }
   return std::nullopt;
