@@ -1009,6 +1009,7 @@ Status LearnerEngine::FillCheckpoint(checkpoint::Checkpoint* checkpoint, learner
     sidecar.set_has_replay_snapshot(options_.snapshot_replay);
     sidecar.set_limiter_inserted(limiter_.inserted());
     sidecar.set_limiter_updates(limiter_.updates());
+    for (const auto& [version, episodes] : version_episodes_) (*sidecar.mutable_version_episodes())[version] = episodes;
     if (metrics_) RQF_RETURN_IF_ERROR(metrics_->Flush());
   }
   if (normalizer_) {
@@ -1204,6 +1205,7 @@ Status LearnerEngine::Restore(const std::filesystem::path& checkpoint_file) {
   started_ = std::chrono::steady_clock::now();
   publish_pending_ = true;
   published_version_ = ckpt.weights_version();
+  version_episodes_ = std::map<uint64_t, int64_t>(sidecar.version_episodes().begin(), sidecar.version_episodes().end());
   weights_published_ = ckpt.counters().weights_published();
   global_episodes_ = ckpt.counters().global_episodes();
   eval_.Restore(ckpt.counters().eval_rounds_done(), ckpt.counters().final_tests_done(), global_episodes_);

@@ -589,6 +589,38 @@ TEST(LearnerEngineTest, CheckpointThenRestoreThenContinueEqualsRunningStraightTh
   std::filesystem::remove_all(run_dir);
 }
 
+TEST(LearnerEngineTest, TheTrainingEpisodeOfEachPublishedVersionSurvivesAResume) {
+  // An evaluation round pinned to a version published before the resume is filed under that version's
+  // episode (eval.csv's weights_episode), which only the checkpoint can tell the resumed learner.
+  const auto run_dir = TempRunDir("version_episodes");
+  const config::RunConfig config = SmallConfig();
+  std::map<uint64_t, int64_t> published;
+  std::filesystem::path written_path;
+  {
+    auto first = MakeEngine(config, run_dir);
+    const auto stream = MakeStream(first->config_hash(), 40, 21);
+    for (size_t i = 0; i < stream.size(); i += 8) {
+      Feed(*first, stream, i, std::min(stream.size(), i + 8));
+      if (auto weights = first->MaybeWeights()) published[weights->version()] = first->Stats().global_episodes;
+    }
+    ASSERT_GE(published.size(), 3u);
+    ASSERT_GT(published.rbegin()->second, 0);
+    written_path = first->WriteCheckpoint().value();
+  }
+  auto read_versions = [](const std::filesystem::path& checkpoint) {
+    learner::LearnerSidecar sidecar;
+    EXPECT_TRUE(ReadProtoFile(CheckpointPathsFor(checkpoint).sidecar, &sidecar).ok());
+    return std::map<uint64_t, int64_t>(sidecar.version_episodes().begin(), sidecar.version_episodes().end());
+  };
+  EXPECT_EQ(read_versions(written_path), published);
+  auto resumed = MakeEngine(config, run_dir);
+  ASSERT_TRUE(resumed->Restore(written_path).ok());
+  const auto rewritten = resumed->WriteCheckpoint();
+  ASSERT_TRUE(rewritten.ok()) << rewritten.status().ToString();
+  EXPECT_EQ(read_versions(*rewritten), published);
+  std::filesystem::remove_all(run_dir);
+}
+
 TEST(LearnerEngineTest, ATwinMinLearnerCheckpointsItsSecondNetworksAndResumesExactly) {
   const auto run_dir = TempRunDir("twin");
   const config::RunConfig config = SmallConfig(R"pb(learner { target: TWIN_MIN })pb");
