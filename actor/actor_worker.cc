@@ -265,7 +265,17 @@ void ActorWorker::TakeInbox() {
     stats_.weights_version = version;
   }
   const size_t keep = options_.role == ActorRole::kEval ? size_t(options_.weights_history) : 1;
-  while (weights_.size() > keep) weights_.erase(weights_.begin());
+  // Eval: the version that the round in force pins stays, however many newer ones arrive during the round.
+  uint64_t pinned = 0;
+  if (options_.role == ActorRole::kEval) {
+    const std::optional<Control>& in_force = control ? control : control_;
+    if (in_force && in_force->eval_request().round_id() != 0) pinned = in_force->eval_request().pinned_version();
+  }
+  while (weights_.size() > keep) {
+    auto oldest = weights_.begin();
+    if (oldest->first == pinned) ++oldest;  // keep >= 1, so there is a second entry
+    weights_.erase(oldest);
+  }
   if (control) {
     std::array<MalfunctionSpec, kNumAgents> in_force{};
     for (const Malfunction& m : control->malfunctions()) in_force[m.agent()] = *FromWire(m);

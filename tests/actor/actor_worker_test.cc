@@ -336,6 +336,23 @@ TEST(ActorWorkerTest, EvalRoundUsesThePinnedVersionAndReportsTrajectories) {
   }
 }
 
+TEST(ActorWorkerTest, AnEvalRoundKeepsItsPinnedVersionHoweverManyNewerArriveDuringIt) {
+  RecordingSink sink;
+  auto worker = MakeWorker(TestConfig(), &sink, ActorRole::kEval, /*actor_id=*/1);
+  ASSERT_TRUE(worker->OfferWeights(MakeParams(1, 11)).ok());
+  Control control = MakeControl(0);
+  control.eval_request().round_id(1);
+  control.eval_request().pinned_version(1);
+  control.eval_request().episodes(2);
+  ASSERT_TRUE(worker->OfferControl(control).ok());
+  // 20 newer versions, more than the 16 an eval worker keeps, arrive before the round has begun.
+  for (uint64_t v = 2; v <= 21; ++v) ASSERT_TRUE(worker->OfferWeights(MakeParams(v, 10 + v)).ok());
+  TickUntil(*worker, [&] { return worker->stats().eval_rounds_run >= 1 || worker->stats().eval_rounds_skipped >= 1; });
+  EXPECT_EQ(worker->stats().eval_rounds_skipped, 0);
+  ASSERT_EQ(sink.reports.size(), 2u);
+  for (const EpisodeReport& r : sink.reports) EXPECT_EQ(r.policy_version(), 1u);
+}
+
 // A learner resumed from a checkpoint knows only the env steps of its checkpoint and publishes versions
 // from the checkpoint's on: the worker counts its credit from what the new learner has received, and
 // accepts the new learner's (lower) versions.
