@@ -37,6 +37,7 @@ add_library(rqf_learner_engine STATIC
   round_statistics.cc
   run_identity.cc
   sample_validator.cc
+  team_learner.cc
   weights_hash.cc
 )
 target_link_libraries(rqf_learner_engine PUBLIC rqf_learner_core rqf_learner_state rqf_config rqf_config_specs rqf_schemas rqf_idl

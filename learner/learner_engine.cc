@@ -1,7 +1,5 @@
 #include "learner/learner_engine.h"
 
-#include "common/config/learning_specs.h"
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -17,59 +15,6 @@
 
 namespace rqf {
 namespace {
-
-constexpr char kSampleRngName[] = "replay_sampler";
-constexpr char kUpdateRngName[] = "update";
-// Streams derived from the run seed (rqf::Rng::Derive): fixed numbers, so that a config gives one run.
-constexpr uint64_t kTeamStream = 1;
-constexpr uint64_t kSampleStream = 2;
-constexpr uint64_t kUpdateStream = 3;
-constexpr uint64_t kTwinTeamStream = 4;  // learner.target TWIN_MIN: the second networks
-
-QFunctionalSpec SpecFromConfig(const config::RunConfig& config, const ReplayShape& shape) {
-  return QFunctionalSpecFromConfig(config, shape.observation_dim, shape.action_dim);
-}
-
-AdamOptions AdamFromConfig(const config::LearnerConfig& learner) {
-  AdamOptions adam;
-  adam.learning_rate = learner.learning_rate();
-  adam.beta1 = learner.adam_beta1();
-  adam.beta2 = learner.adam_beta2();
-  adam.epsilon = learner.adam_epsilon();
-  return adam;
-}
-
-UpdateOptions UpdateFromConfig(const config::RunConfig& config) {
-  UpdateOptions update;
-  update.gamma = config.learner().gamma();
-  update.tau = config.learner().tau();
-  update.maximizer = MaximizerSpecFromConfig(config);
-  const config::LearnerConfig& learner = config.learner();
-  update.loss.kind = learner.loss() == config::LearnerConfig::HUBER ? TdLoss::kHuber : TdLoss::kSquared;
-  update.loss.huber_delta = learner.huber_delta();
-  switch (learner.target()) {
-    case config::LearnerConfig::DOUBLE:
-      update.target = BootstrapTarget::kDouble;
-      break;
-    case config::LearnerConfig::TOP_FRACTION_MEAN:
-      update.target = BootstrapTarget::kTopFractionMean;
-      break;
-    case config::LearnerConfig::TWIN_MIN:
-      update.target = BootstrapTarget::kTwinMin;
-      break;
-    default:
-      update.target = BootstrapTarget::kMax;
-      break;
-  }
-  update.top_fraction = learner.top_fraction();
-  update.max_gradient_norm = learner.max_gradient_norm();
-  update.reward_clip = learner.reward_clip();
-  update.reward_scale = learner.reward_scale();
-  update.team_weight_mean = learner.team_weight_mean();
-  update.matmul_precision =
-      learner.matmul_precision() == config::LearnerConfig::BF16 ? MatmulPrecision::kBf16 : MatmulPrecision::kFp32;
-  return update;
-}
 
 RateLimiterOptions LimiterFromConfig(const config::LearnerConfig& learner) {
   RateLimiterOptions limiter;
@@ -113,23 +58,14 @@ StatusOr<std::unique_ptr<LearnerEngine>> LearnerEngine::Create(const config::Run
   if (const std::string error = options.Validate(); !error.empty()) {
     return InvalidArgumentError("learner options: " + error);
   }
-  const QFunctionalSpec spec = SpecFromConfig(config, options.shape);
-  if (const std::string error = spec.Validate(); !error.empty())
-    return InvalidArgumentError("network: " + error);
-  if (const std::string error = UpdateFromConfig(config).maximizer.Validate(spec.basis); !error.empty()) {
-    return InvalidArgumentError("action_maximizer: " + error);
+  if (const std::string error = TeamLearner::CheckConfig(config, options.shape); !error.empty()) {
+    return InvalidArgumentError(error);
   }
   if (config.learner().replay_capacity() < 1 || config.learner().batch_size() < 1 ||
       config.learner().env_steps_per_update() < 1 || config.learner().publish_every_updates() < 1) {
     return InvalidArgumentError(
         "learner: replay_capacity, batch_size, env_steps_per_update and "
         "publish_every_updates must be >= 1 (is the config resolved?)");
-  }
-  // The update's options against the basis (the config validator checks the same fields with file:line; this
-  // guards a config built in code): a bad combination is an error here, not an abort inside an update.
-  if (const std::string error = UpdateFromConfig(config).Validate(SpecFromConfig(config, options.shape).basis);
-      !error.empty()) {
-    return InvalidArgumentError("learner: " + error);
   }
   auto schedule = ExperimentSchedule::Create(config, options.shape.num_agents);
   if (!schedule.ok()) return schedule.status();
@@ -153,8 +89,8 @@ StatusOr<std::unique_ptr<LearnerEngine>> LearnerEngine::Create(const config::Run
     engine->AdvanceLocked();  // events at episode 0
   }
   spdlog::info("learner: {} with {} agents, {} parameters each, replay {} ({:.1f} MB), config hash {}",
-               config::LearnerConfig::Algorithm_Name(engine->algorithm_), engine->team_.size(),
-               engine->team_[0].prediction.network().num_parameters(), engine->replay_.capacity(),
+               config::LearnerConfig::Algorithm_Name(engine->algorithm_), engine->team().size(),
+               engine->team()[0].prediction.network().num_parameters(), engine->replay_.capacity(),
                engine->replay_.memory_bytes() / 1e6, ConfigHashHex(engine->config_hash_));
   return engine;
 }
@@ -173,24 +109,11 @@ LearnerEngine::LearnerEngine(const config::RunConfig& config, LearnerEngineOptio
       replay_(config.learner().replay_capacity(), options_.shape),
       limiter_(LimiterFromConfig(config.learner())),
       epsilon_(config.exploration()),
-      team_(MakeTeam<float>(options_.shape.num_agents, SpecFromConfig(config, options_.shape),
-                            AdamFromConfig(config.learner()), Rng(config.run().seed()).Derive(kTeamStream))),
-      twin_team_(config.learner().target() == config::LearnerConfig::TWIN_MIN
-                     ? MakeTeam<float>(options_.shape.num_agents, SpecFromConfig(config, options_.shape),
-                                       AdamFromConfig(config.learner()),
-                                       Rng(config.run().seed()).Derive(kTwinTeamStream))
-                     : std::vector<AgentNetworks<float>>{}),
-      updater_(UpdateFromConfig(config), pool_.get()),
-      sample_rng_(Rng(config.run().seed()).Derive(kSampleStream)),
-      update_rng_(Rng(config.run().seed()).Derive(kUpdateStream)),
+      team_learner_(config, options_.shape, pool_.get()),
       schedule_(std::move(schedule)),
       update_graph_(RelationalGraph::Identity(options_.shape.num_agents)),
       eval_(config.evaluation().every_episodes(), config.evaluation().episodes_per_round(),
             config.evaluation().trajectories_to_keep(), config.evaluation().final_test_episodes()) {
-  if (config.network().observation_normalization()) {
-    normalizer_.emplace(options_.shape.num_agents, options_.shape.observation_dim);
-    observed_.emplace(options_.shape.num_agents, options_.shape.observation_dim);
-  }
   std::lock_guard<std::mutex> lock(mu_);
   RefreshUpdateGraphLocked();
 }
@@ -220,10 +143,7 @@ std::optional<RejectReason> LearnerEngine::Ingest(const TransitionBatch& batch) 
   // Step t of the batch is, per field, one contiguous (dim x num_agents) column-major block.
   auto insert = [&](int64_t t) {
     using ConstMap = Eigen::Map<const Matrix<float>>;
-    if (observed_) {
-      std::lock_guard<std::mutex> observed_lock(observed_mu_);
-      observed_->Observe(ConstMap(batch.obs().data() + t * obs_block, shape.observation_dim, shape.num_agents));
-    }
+    team_learner_.Observe(ConstMap(batch.obs().data() + t * obs_block, shape.observation_dim, shape.num_agents));
     episode_chains_.Insert(
         &replay_, batch.actor_id(),
         ConstMap(batch.obs().data() + t * obs_block, shape.observation_dim, shape.num_agents),
@@ -642,23 +562,7 @@ void LearnerEngine::RunOneUpdateLocked() {
     std::lock_guard<std::mutex> lock(mu_);
     graph = update_graph_;
   }
-  replay_.Sample(config_.learner().batch_size(), sample_rng_, &batch_,
-                 NStepReturns{.n = config_.learner().n_step(), .gamma = config_.learner().gamma()});
-  if (normalizer_) {
-    {
-      std::lock_guard<std::mutex> observed_lock(observed_mu_);
-      normalizer_->Merge(*observed_);
-      observed_->Clear();
-    }
-    for (int j = 0; j < batch_.num_agents(); ++j) {
-      normalizer_->Normalize(j, &batch_.observations[size_t(j)]);
-      normalizer_->Normalize(j, &batch_.next_observations[size_t(j)]);
-    }
-  }
-  std::vector<AgentNetworks<float>>* twin = twin_team_.empty() ? nullptr : &twin_team_;
-  UpdateDiagnostics diagnostics = algorithm_ == config::LearnerConfig::IQF
-                                      ? updater_.IndependentUpdate(team_, batch_, update_rng_, twin)
-                                      : updater_.RelationalUpdate(team_, batch_, graph, update_rng_, twin);
+  UpdateDiagnostics diagnostics = team_learner_.Update(replay_, graph);
   limiter_.OnUpdated();
   if (!std::isfinite(diagnostics.loss)) {
     spdlog::error("learner: update {} gave a non-finite loss", limiter_.updates());
@@ -728,22 +632,7 @@ Params LearnerEngine::WeightsLocked(uint64_t version) const {
     std::lock_guard<std::mutex> lock(mu_);
     params.update_count(uint64_t(TotalUpdatesLocked()));
   }
-  for (int j = 0; j < int(team_.size()); ++j) {
-    AgentWeights weights;
-    const Mlp<float>& network = team_[size_t(j)].prediction.network();
-    const MlpSpec& spec = network.spec();
-    weights.layer_sizes().push_back(uint32_t(spec.input_dim));
-    for (int h : spec.hidden_sizes) weights.layer_sizes().push_back(uint32_t(h));
-    weights.layer_sizes().push_back(uint32_t(spec.output_dim));
-    const Vector<float>& p = network.parameters();
-    if (normalizer_) {
-      // The actors act on raw observations: the normalisation the network was trained with, folded in.
-      weights.values() = normalizer_->FoldIntoFirstLayer(j, spec, std::span<const float>(p.data(), size_t(p.size())));
-    } else {
-      weights.values().assign(p.data(), p.data() + p.size());
-    }
-    params.agents().push_back(std::move(weights));
-  }
+  team_learner_.FillWeights(&params);
   return params;
 }
 
@@ -1012,21 +901,7 @@ Status LearnerEngine::FillCheckpoint(checkpoint::Checkpoint* checkpoint, learner
     for (const auto& [version, episodes] : version_episodes_) (*sidecar.mutable_version_episodes())[version] = episodes;
     if (metrics_) RQF_RETURN_IF_ERROR(metrics_->Flush());
   }
-  if (normalizer_) {
-    std::lock_guard<std::mutex> observed_lock(observed_mu_);
-    for (int j = 0; j < int(team_.size()); ++j) {
-      EncodeNormalizedAgent(j, team_[j], *normalizer_, *observed_, ckpt.add_agents());
-    }
-  } else {
-    for (int j = 0; j < int(team_.size()); ++j) EncodeAgent(j, team_[j], ckpt.add_agents());
-  }
-  for (int j = 0; j < int(twin_team_.size()); ++j) EncodeAgent(j, twin_team_[j], ckpt.add_twin_agents());
-  checkpoint::RngState* rng = ckpt.add_rng();
-  rng->set_name(kSampleRngName);
-  rng->set_state(EncodeRngState(sample_rng_.state()));
-  rng = ckpt.add_rng();
-  rng->set_name(kUpdateRngName);
-  rng->set_state(EncodeRngState(update_rng_.state()));
+  team_learner_.Encode(&ckpt);
   ckpt.set_written_unix_ns(std::chrono::duration_cast<std::chrono::nanoseconds>(
                                std::chrono::system_clock::now().time_since_epoch())
                                .count());
@@ -1107,39 +982,13 @@ Status LearnerEngine::Restore(const std::filesystem::path& checkpoint_file) {
   if (sidecar.updates() != ckpt.counters().updates()) {
     return DataLossError(where + ": the sidecar belongs to another checkpoint");
   }
-  if (ckpt.agents_size() != int(team_.size()) || ckpt.twin_agents_size() != int(twin_team_.size())) {
-    return FailedPreconditionError(where + ": " + std::to_string(ckpt.agents_size()) + " agents and " +
-                                   std::to_string(ckpt.twin_agents_size()) + " twin agents, expected " +
-                                   std::to_string(team_.size()) + " and " + std::to_string(twin_team_.size()));
-  }
   RQF_ASSIGN_OR_RETURN(RelationalGraph graph, DecodeGraph(ckpt.graph()));
-  std::map<std::string, Rng::State> rngs;
-  for (const checkpoint::RngState& rng : ckpt.rng()) {
-    RQF_ASSIGN_OR_RETURN(rngs[rng.name()], DecodeRngState(rng.state()));
-  }
-  if (!rngs.count(kSampleRngName) || !rngs.count(kUpdateRngName)) {
-    return DataLossError(where + ": an RNG state is missing");
-  }
 
   std::lock_guard<std::mutex> update_lock(update_mu_);
   if (limiter_.inserted() != 0 || limiter_.updates() != 0) {
     return FailedPreconditionError(where + ": the learner has already ingested data");
   }
-  // Decode into copies first so that a bad agent leaves the team as it was.
-  std::vector<AgentNetworks<float>> team = team_;
-  std::optional<ObservationNormalizer> normalizer = normalizer_, observed = observed_;
-  for (int j = 0; j < int(team.size()); ++j) {
-    if (normalizer) {
-      RQF_RETURN_IF_ERROR(
-          DecodeNormalizedAgent(ckpt.agents(j), &team[j], &*normalizer, &*observed).Annotate(where));
-    } else {
-      RQF_RETURN_IF_ERROR(DecodeAgent(ckpt.agents(j), &team[j]));
-    }
-  }
-  std::vector<AgentNetworks<float>> twin_team = twin_team_;
-  for (int j = 0; j < int(twin_team.size()); ++j) {
-    RQF_RETURN_IF_ERROR(DecodeAgent(ckpt.twin_agents(j), &twin_team[j]));
-  }
+  RQF_ASSIGN_OR_RETURN(TeamLearner::State team_state, team_learner_.Decode(ckpt, where));
   bool with_replay = sidecar.has_replay_snapshot() && options_.snapshot_replay;
   if (with_replay) {
     // A damaged or missing snapshot costs the replay, not the run: the weights, counters and schedule of a
@@ -1181,15 +1030,7 @@ Status LearnerEngine::Restore(const std::filesystem::path& checkpoint_file) {
   RQF_RETURN_IF_ERROR(
       schedule_.Restore(ckpt.schedule().next_event(), ckpt.schedule().phase(), malfunctions, graph)
           .Annotate(where));
-  team_ = std::move(team);
-  normalizer_ = std::move(normalizer);
-  if (observed) {
-    std::lock_guard<std::mutex> observed_lock(observed_mu_);
-    observed_ = std::move(observed);
-  }
-  twin_team_ = std::move(twin_team);
-  sample_rng_.set_state(rngs[kSampleRngName]);
-  update_rng_.set_state(rngs[kUpdateRngName]);
+  team_learner_.SetState(std::move(team_state));
   if (with_replay) {
     limiter_.Restore(sidecar.limiter_inserted(), sidecar.limiter_updates());
     updates_base_ = ckpt.counters().updates() - sidecar.limiter_updates();

@@ -3,7 +3,7 @@
 // weights to publish and the control state to broadcast; both see the same behaviour.
 //
 // Data flow: Ingest(TransitionBatch) -> SampleValidator -> ReplayBuffer + RateLimiter ->
-// RunPendingUpdates (TdUpdater: RQF / IQF / sum) -> MaybeWeights (rqf::Params, versioned);
+// RunPendingUpdates (TeamLearner, learner/team_learner.h: RQF / IQF / sum) -> MaybeWeights (rqf::Params, versioned);
 // OnEpisode(EpisodeReport) -> global counters, train.csv, ExperimentSchedule (malfunctions, graph),
 // EvaluationRounds (eval.csv) -> ControlState (rqf::Control: phase, counters, epsilon, graph,
 // malfunctions, per-actor insert credit, eval request, stop).
@@ -43,9 +43,7 @@
 #include <string>
 #include <vector>
 
-#include "common/learning/observation_normalizer.h"
 #include "common/learning/relational_graph.h"
-#include "common/rng.h"
 #include "common/status.h"
 #include "common/learning/td_update.h"
 #include "common/thread_pool.h"
@@ -65,6 +63,7 @@
 #include "learner/episode_chains.h"
 #include "learner/replay_buffer.h"
 #include "learner/sample_validator.h"
+#include "learner/team_learner.h"
 
 namespace rqf {
 namespace checkpoint {
@@ -250,7 +249,7 @@ class LearnerEngine {
   const std::string& run_id() const { return options_.run_id; }
   const config::RunConfig& config() const { return config_; }
   // The team's networks. REQUIRES: no update running concurrently (tests, after the inputs).
-  const std::vector<AgentNetworks<float>>& team() const { return team_; }
+  const std::vector<AgentNetworks<float>>& team() const { return team_learner_.team(); }
 
  private:
   LearnerEngine(const config::RunConfig& config, LearnerEngineOptions options, ExperimentSchedule schedule);
@@ -299,25 +298,13 @@ class LearnerEngine {
   RateLimiter limiter_;
   const EpsilonSchedule epsilon_;
 
-  // The update's state. Guarded by update_mu_ (lock order: update_mu_ before mu_).
+  // The update's state. Guarded by update_mu_ (lock order: update_mu_ before mu_), but for
+  // team_learner_.Observe (its own lock).
   mutable std::mutex update_mu_;
-  std::vector<AgentNetworks<float>> team_;
-  std::vector<AgentNetworks<float>> twin_team_;  // learner.target TWIN_MIN: the second networks; else empty
-  TdUpdater<float> updater_;
-  Rng sample_rng_;  // replay sampling
-  Rng update_rng_;  // the updater's (random-search candidates)
-  JointBatch<float> batch_;
-  // network.observation_normalization: the statistics the updates normalise with and the published weights
-  // fold in (common/learning/observation_normalizer.h); they take in observed_ at each update. Else empty.
-  std::optional<ObservationNormalizer> normalizer_;
+  TeamLearner team_learner_;  // the networks, the TD update, its random streams (learner/team_learner.h)
   int64_t last_publish_updates_ = 0;
   int64_t last_checkpoint_updates_ = 0;
   bool publish_pending_ = true;  // publish at the next MaybeWeights (start, restore)
-
-  // The accepted observations since the last update (network.observation_normalization; else empty),
-  // gathered by Ingest. Guarded by observed_mu_ (lock order: update_mu_ before observed_mu_).
-  mutable std::mutex observed_mu_;
-  std::optional<ObservationNormalizer> observed_;
 
   // Bookkeeping. Guarded by mu_.
   mutable std::mutex mu_;

@@ -27,3 +27,4 @@ add_dependencies(learner_process_test rqf-learner)
 rqf_add_test(NAME checksummed_file_test SOURCES checksummed_file_test.cc LIBS rqf_learner_engine LABELS unit TIMEOUT 60)
 rqf_add_test(NAME learner_resume_fallback_test SOURCES learner_resume_fallback_test.cc LIBS rqf_learner_engine
              LABELS unit TIMEOUT 120)
+rqf_add_test(NAME team_learner_test SOURCES team_learner_test.cc LIBS rqf_learner_engine LABELS unit)

@@ -188,7 +188,9 @@ rqf::Status ReplayDds(const Flags& flags, const CLI::App& app, rqf::RecordingRea
   std::unique_ptr<rqf::transport::Reader<rqf::Control>> control_reader;
   std::optional<rqf::Control> latest;
   rqf::SampleValidator validator(
-      rqf::SampleExpectations{target_run, rqf::ConfigHash(header.config()), rqf::LearnerEngineOptions().shape});
+      rqf::SampleExpectations{.run_id = target_run,
+                              .config_hash = rqf::ConfigHash(header.config()),
+                              .shape = rqf::LearnerEngineOptions().shape});
   uint64_t expected_env_steps = 0, expected_episodes = 0;
   bool transitions_since_episode = false;
   uint64_t expected_reports = 0;     // episode reports published (and those the learner had taken before) ...
