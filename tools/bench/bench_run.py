@@ -152,6 +152,7 @@ def bound_shape(config):
     return {
         "algorithm": str(learner.first("algorithm", "RQF")).upper(),
         "target": str(learner.first("target", "MAX")).upper(),
+        "matmul_precision": str(learner.first("matmul_precision", "FP32")).upper(),
         "batch_size": int(learner.first("batch_size", 512)),
         "hidden_sizes": [int(h) for h in network.get("hidden_sizes", [256, 256, 256])],
         "maximizer": "exact" if exact else "random_search",
@@ -191,8 +192,12 @@ def measure_bound(args, shape, threads, env):
     if len(hidden) != 3 or len(set(hidden)) != 1:
         raise UsageError(f"rqf-bench-learner times 3 equal hidden layers; this config has {hidden}")
     field = UPDATE_FIELDS.get((shape["algorithm"], shape["target"]))
+    if shape["matmul_precision"] == "BF16":
+        # rqf-bench-learner times the BF16 products for RQF with the max target (SUM: the same work).
+        field = "rqf_bf16_ms_per_update" if field == "rqf_ms_per_update" else None
     if field is None:
-        raise UsageError(f"rqf-bench-learner does not time {shape['algorithm']} with target {shape['target']}")
+        raise UsageError(f"rqf-bench-learner does not time {shape['algorithm']} with target {shape['target']} "
+                         f"and matmul_precision {shape['matmul_precision']}")
     learner = last_json_line(
         [args.bench_learner_bin, "--no-torch", "--blas-kernel", "inherit", "--threads", str(threads),
          "--batch", str(shape["batch_size"]), "--hidden", str(hidden[0]), "--samples", str(shape["num_samples"]),
@@ -203,6 +208,8 @@ def measure_bound(args, shape, threads, env):
          "--steps", str(args.bound_env_steps), "--repeats", str(args.bound_repeats)],
         env, "the env step alone")
     env_field = "env_steps_per_s_policy_exact" if shape["maximizer"] == "exact" else "env_steps_per_s_policy"
+    if learner.get(field) is None:
+        raise UsageError(f"rqf-bench-learner gave no {field} on this CPU (BF16 products need AVX512_BF16)")
     update_ms = float(learner[field])
     # rqf-bench-env's policy is the paper's network with 1000 random-search actions; other shapes are timed
     # with that policy (said in the JSON).

@@ -88,6 +88,8 @@ declare -A variants=(
   # (issue 20's targets: stable fraction >= 0.87, return >= +150), and the levers screened after stage (a).
   [strb_d10_n3]="learner.loss=HUBER learner.huber_delta=10 learner.n_step=3 evaluation.final_test_episodes=1000"
   [iqf_strb_d10_n3]="learner.algorithm=IQF learner.loss=HUBER learner.huber_delta=10 learner.n_step=3 evaluation.final_test_episodes=1000"
+  # issue 21's learning equivalence: strb_d10_n3 with bf16 products (learner.matmul_precision), seeds 1-3.
+  [strb_d10_n3_bf16]="learner.loss=HUBER learner.huber_delta=10 learner.n_step=3 evaluation.final_test_episodes=1000 learner.matmul_precision=BF16"
   [strb_d10]="learner.loss=HUBER learner.huber_delta=10 evaluation.final_test_episodes=1000"
   [iqf_strb_d10]="learner.algorithm=IQF learner.loss=HUBER learner.huber_delta=10 evaluation.final_test_episodes=1000"
   [str_d10_n3_obsnorm]="learner.loss=HUBER learner.huber_delta=10 learner.n_step=3 network.observation_normalization=true"
