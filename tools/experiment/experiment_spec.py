@@ -2,7 +2,7 @@
 
 Spec file (optional; `key = value` lines, # comments; the command line's flags win over it):
 
-    schedule = scaled                          # paper | scaled | stable: the configs of the algorithms
+    schedule = scaled                          # paper | scaled | stable | strong: the configs of the algorithms
     seeds = 1 2 3
     root = runs/scaled
     parallel = 1
@@ -25,6 +25,10 @@ SCHEDULES = {
     # broken agent's weight at 0 after the malfunction (RQF_C0).
     "stable": {"IQF": "configs/stable-iqf.textproto", "RQF": "configs/stable-rqf.textproto",
                "SUM": "configs/stable-sum.textproto", "RQF_C0": "configs/stable-rqf-c0.textproto"},
+    # The scaled schedule with the learner the learning-strength screening chose (Huber delta 10, 3-step returns;
+    # docs/RESULTS.md, "Learning strength"), the same for IQF, RQF and SUM.
+    "strong": {"IQF": "configs/strong-iqf.textproto", "RQF": "configs/strong-rqf.textproto",
+               "SUM": "configs/strong-sum.textproto"},
 }
 
 _ALGO = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")

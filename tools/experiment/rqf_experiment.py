@@ -218,9 +218,10 @@ def parse_args(argv):
                                      formatter_class=argparse.RawDescriptionHelpFormatter,
                                      epilog=__doc__.split("\n\n", 1)[1])
     parser.add_argument("--spec", help="experiment spec file (see tools/experiment/experiment_spec.py)")
-    parser.add_argument("--schedule", choices=["paper", "scaled", "stable"],
+    parser.add_argument("--schedule", choices=["paper", "scaled", "stable", "strong"],
                         help="the configs of the algorithms: paper and scaled (IQF, RQF), stable (IQF, RQF, SUM, "
-                             "RQF_C0 with the stabilised learner)")
+                             "RQF_C0 with the stabilised learner), strong (IQF, RQF, SUM with the learner of the "
+                             "learning-strength screening)")
     parser.add_argument("--config", action="append", default=[], metavar="ALGO=FILE",
                         help="one algorithm's config (repeatable; replaces the schedule's for ALGO)")
     parser.add_argument("--seeds", nargs="+", type=int, help="seeds (default 1 2 3, the paper's three runs)")

@@ -103,7 +103,9 @@ TEST(ShippedConfigsTest, StableConfigsAreTheScaledOnesWithOneLearnerForAll) {
     config::LearnerConfig learner = stable.learner();
     learner.set_algorithm(rqf_learner.algorithm());
     EXPECT_EQ(learner.SerializeAsString(), rqf_learner.SerializeAsString()) << stable_name;
-    if (stable_name == "stable-sum") EXPECT_EQ(stable.learner().algorithm(), config::LearnerConfig::SUM);
+    if (stable_name == "stable-sum") {
+      EXPECT_EQ(stable.learner().algorithm(), config::LearnerConfig::SUM);
+    }
     if (stable_name == "stable-rqf-c0") {
       const config::GraphConfig& after = stable.schedule().event(0).graph();
       EXPECT_EQ(after.edge_size(), 12);
@@ -114,6 +116,32 @@ TEST(ShippedConfigsTest, StableConfigsAreTheScaledOnesWithOneLearnerForAll) {
     *stable.mutable_run() = scaled.run();
     *stable.mutable_transport() = scaled.transport();
     EXPECT_EQ(stable.SerializeAsString(), scaled.SerializeAsString()) << stable_name;
+  }
+}
+
+// The strong configs are the scaled ones with the learner the learning-strength screening chose (docs/RESULTS.md),
+// one for all three: Huber delta 10 and 3-step returns at the paper's gamma; SUM differs in its algorithm only.
+TEST(ShippedConfigsTest, StrongConfigsAreTheScaledOnesWithOneLearnerForAll) {
+  const config::LearnerConfig rqf_learner = MustLoad("strong-rqf.textproto").learner();
+  EXPECT_EQ(rqf_learner.loss(), config::LearnerConfig::HUBER);
+  EXPECT_DOUBLE_EQ(rqf_learner.huber_delta(), 10.0);
+  EXPECT_EQ(rqf_learner.n_step(), 3);
+  EXPECT_DOUBLE_EQ(rqf_learner.gamma(), 0.99);
+  for (const auto& [strong_name, scaled_name] : std::vector<std::pair<std::string, std::string>>{
+           {"strong-rqf", "scaled-rqf"}, {"strong-iqf", "scaled-iqf"}, {"strong-sum", "scaled-rqf"}}) {
+    config::RunConfig strong = MustLoad(strong_name + ".textproto");
+    config::RunConfig scaled = MustLoad(scaled_name + ".textproto");
+    config::LearnerConfig learner = strong.learner();
+    learner.set_algorithm(rqf_learner.algorithm());
+    EXPECT_EQ(learner.SerializeAsString(), rqf_learner.SerializeAsString()) << strong_name;
+    if (strong_name == "strong-sum") {
+      EXPECT_EQ(strong.learner().algorithm(), config::LearnerConfig::SUM);
+    }
+    EXPECT_NE(strong.transport().domain_id(), scaled.transport().domain_id()) << strong_name;
+    *strong.mutable_learner() = scaled.learner();
+    *strong.mutable_run() = scaled.run();
+    *strong.mutable_transport() = scaled.transport();
+    EXPECT_EQ(strong.SerializeAsString(), scaled.SerializeAsString()) << strong_name;
   }
 }
 

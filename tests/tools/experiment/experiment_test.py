@@ -174,6 +174,17 @@ class ExperimentTest(unittest.TestCase):
         self.assertEqual(configs[::2], ["stable-iqf.textproto", "stable-rqf.textproto", "stable-sum.textproto",
                                         "stable-rqf-c0.textproto"])
 
+    def test_the_strong_schedule_is_iqf_rqf_and_sum_with_their_strong_configs(self):
+        result = subprocess.run([EXPERIMENT, "--schedule", "strong", "--seeds", "1", "2", "3", "4", "5", "--root",
+                                 os.path.join(self.tmp, "strong"), "--dry-run", "--launch-bin", LAUNCH],
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, timeout=30)
+        self.assertEqual(result.returncode, 0, result.stderr)
+        commands = [line.split() for line in result.stdout.splitlines() if line.startswith(LAUNCH)]
+        dirs = [os.path.basename(c[c.index("--run-dir") + 1]) for c in commands]
+        self.assertEqual(dirs, [f"{a}-seed{s}" for a in ("iqf", "rqf", "sum") for s in range(1, 6)])
+        configs = [os.path.basename(c[c.index("--config") + 1]) for c in commands]
+        self.assertEqual(configs[::5], ["strong-iqf.textproto", "strong-rqf.textproto", "strong-sum.textproto"])
+
 
 if __name__ == "__main__":
     unittest.main(verbosity=2)
