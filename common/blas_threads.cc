@@ -1,5 +1,6 @@
 #include "common/blas_threads.h"
 
+#include <cstdlib>
 #include <mutex>
 
 #ifdef RQF_HAVE_OPENBLAS
@@ -32,6 +33,21 @@ std::string BlasKernelName() {
   return openblas_get_corename();
 #else
   return "eigen";
+#endif
+}
+
+std::string BlasKernelPinnedWarning() {
+#ifdef RQF_HAVE_OPENBLAS
+  const char* pinned = std::getenv("OPENBLAS_CORETYPE");
+  if (pinned == nullptr || *pinned == '\0') return "";
+  return std::string("OPENBLAS_CORETYPE=") + pinned + " in the environment fixes OpenBLAS's kernel (now " +
+         BlasKernelName() +
+         ") whatever the CPU; on a CPU with wider vectors the learner's updates are slower (AVX-512 Zen 4: a "
+         "scaled run at 58 updates/s with Haswell's kernel against 89 with the CPU's own, docs/BENCHMARKS.md). "
+         "Unset it unless this OpenBLAS computes wrongly with the CPU's kernel (rqf-bench-learner checks); "
+         "rqf-experiment and the benchmarks unset it by themselves";
+#else
+  return "";
 #endif
 }
 

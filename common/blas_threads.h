@@ -16,4 +16,10 @@ std::string BlasDescription();
 // Float results are bit-identical only between runs with the same kernel (its summation order).
 std::string BlasKernelName();
 
+// When OPENBLAS_CORETYPE is set in the environment (some machines pin an older kernel, e.g. Haswell's AVX2 one,
+// because old OpenBLAS builds computed wrongly with newer ones): a warning that names it and what it costs, for
+// the learner's log at startup; else empty. On the AVX-512 Zen 4 machines a whole scaled run made 58 updates/s
+// with Haswell's kernel against 89 with the CPU's own (docs/BENCHMARKS.md).
+std::string BlasKernelPinnedWarning();
+
 }  // namespace rqf

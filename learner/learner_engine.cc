@@ -8,6 +8,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include "common/blas_threads.h"
 #include "common/config/config_hash.h"
 #include "common/process/json_line.h"
 #include "learner/learner_checkpoint.h"
@@ -88,6 +89,7 @@ StatusOr<std::unique_ptr<LearnerEngine>> LearnerEngine::Create(const config::Run
     std::lock_guard<std::mutex> lock(engine->mu_);
     engine->AdvanceLocked();  // events at episode 0
   }
+  if (const std::string pinned = BlasKernelPinnedWarning(); !pinned.empty()) spdlog::warn("learner: {}", pinned);
   spdlog::info("learner: {} with {} agents, {} parameters each, replay {} ({:.1f} MB), config hash {}",
                config::LearnerConfig::Algorithm_Name(engine->algorithm_), engine->team().size(),
                engine->team()[0].prediction.network().num_parameters(), engine->replay_.capacity(),

@@ -13,3 +13,4 @@ rqf_add_test(NAME td_update_test SOURCES learning/td_update_test.cc LIBS rqf_cor
 rqf_add_test(NAME td_stabilisers_test SOURCES learning/td_stabilisers_test.cc LIBS rqf_core LABELS unit)
 rqf_add_test(NAME learning_sanity_test SOURCES learning/learning_sanity_test.cc LIBS rqf_core LABELS unit TIMEOUT 600)
 rqf_add_test(NAME thread_pool_test SOURCES thread_pool_test.cc LIBS rqf_core LABELS unit)
+rqf_add_test(NAME blas_threads_test SOURCES blas_threads_test.cc LIBS rqf_core LABELS unit)

@@ -187,10 +187,11 @@ rqf::Status ReplayDds(const Flags& flags, const CLI::App& app, rqf::RecordingRea
   const bool lockstep = flags.pace == "lockstep";
   std::unique_ptr<rqf::transport::Reader<rqf::Control>> control_reader;
   std::optional<rqf::Control> latest;
-  rqf::SampleValidator validator(
-      rqf::SampleExpectations{.run_id = target_run,
-                              .config_hash = rqf::ConfigHash(header.config()),
-                              .shape = rqf::LearnerEngineOptions().shape});
+  rqf::SampleExpectations expectations;  // the rest as the learner's defaults
+  expectations.run_id = target_run;
+  expectations.config_hash = rqf::ConfigHash(header.config());
+  expectations.shape = rqf::LearnerEngineOptions().shape;
+  rqf::SampleValidator validator(expectations);
   uint64_t expected_env_steps = 0, expected_episodes = 0;
   bool transitions_since_episode = false;
   uint64_t expected_reports = 0;     // episode reports published (and those the learner had taken before) ...
