@@ -131,7 +131,7 @@ TEST(SampleValidatorTest, AFirstBatchAfterSequenceZeroCountsTheEarlierBatchesOfT
   TransitionBatch batch = MakeBatch(kHash, 3, 4, 2, rng);
   batch.env_steps_before(8);  // batches 0..3 of 2 env steps each were sent before this learner heard the actor
   EXPECT_EQ(validator.Check(batch), std::nullopt);
-  const ActorLedger& ledger = validator.actors().at(3);
+  const ActorLedger ledger = validator.actors().at(3);  // actors() returns a copy
   EXPECT_EQ(ledger.batches_lost, 4);
   EXPECT_EQ(ledger.env_steps_lost, 8);
   EXPECT_EQ(ledger.env_steps_received, 2);
