@@ -58,6 +58,7 @@ UpdateOptions UpdateFromConfig(const config::RunConfig& config) {
   update.reward_clip = learner.reward_clip();
   update.reward_scale = learner.reward_scale();
   update.team_weight_mean = learner.team_weight_mean();
+  update.share_loss_weight = learner.share_loss_weight();
   update.matmul_precision =
       learner.matmul_precision() == config::LearnerConfig::BF16 ? MatmulPrecision::kBf16 : MatmulPrecision::kFp32;
   return update;

@@ -200,6 +200,7 @@ void CheckLearner(Checker& check, const config::LearnerConfig& learner) {
   check.DoubleInRange("learner.reward_scale", learner.reward_scale(), 0, true, kInf, true);
   check.IntInRange("learner.n_step", learner.n_step(), 1, 100);
   check.DoubleInRange("learner.team_weight_mean", learner.team_weight_mean(), 0, false, kInf, true);
+  check.DoubleInRange("learner.share_loss_weight", learner.share_loss_weight(), 0, false, kInf, true);
 }
 
 void CheckExploration(Checker& check, const config::ExplorationConfig& exploration) {

@@ -46,6 +46,9 @@ std::string UpdateOptions::Validate(const BasisSpec& basis) const {
   if (!(team_weight_mean >= 0) || !std::isfinite(team_weight_mean)) {
     return "team_weight_mean must be >= 0 and finite, got " + std::to_string(team_weight_mean);
   }
+  if (!(share_loss_weight >= 0) || !std::isfinite(share_loss_weight)) {
+    return "share_loss_weight must be >= 0 and finite, got " + std::to_string(share_loss_weight);
+  }
   if (!(reward_scale > 0) || !std::isfinite(reward_scale)) {
     return "reward_scale must be > 0 and finite, got " + std::to_string(reward_scale);
   }
@@ -204,6 +207,22 @@ UpdateDiagnostics TdUpdater<Scalar>::LossAndGradients(UpdateRule rule, const std
     diag.mean_abs_td = double(td.cwiseAbs().mean());
     // dQ_team/dQ_j = c_j, and y is a constant (no gradient through the target).
     for (int j = 0; j < n; ++j) agents[j].d_q = -Scalar(team_weights[j]) * d_loss;
+    double weight_sum = 0.0;
+    for (int j = 0; j < n; ++j) weight_sum += team_weights[j];
+    if (options_.share_loss_weight > 0 && weight_sum > 0) {
+      // Each agent in the loss fits Q_j to an even share of the team's return: r / C + discount V_j(s'_j).
+      const Scalar lambda = Scalar(options_.share_loss_weight);
+      const Vector<Scalar> share_rewards = rewards / Scalar(weight_sum);  // (B)
+      double share_loss = 0.0;
+      for (int j = 0; j < n; ++j) {
+        if (!agents[j].in_loss) continue;
+        const Vector<Scalar> td = share_rewards + discount.cwiseProduct(agents[j].target_max) - agents[j].q;
+        share_loss += double(lambda) * TdLossAndGradient(options_.loss, td, &d_loss);
+        agents[j].d_q -= lambda * d_loss;
+      }
+      diag.share_loss = share_loss;
+      diag.loss += share_loss;
+    }
   } else {
     double loss = 0.0, abs_td = 0.0;
     for (int j = 0; j < n; ++j) {

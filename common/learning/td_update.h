@@ -35,6 +35,9 @@
 //              r_t + gamma r_{t+1} + ... + gamma^{m-1} r_{t+m-1} with discount gamma^m and s' = s_{t+m});
 //              without it every sample's discount is gamma.
 //   max_gradient_norm  all trained agents' gradients scaled together so that their global L2 norm is at most it.
+//   share_loss_weight  kRelational, > 0: + share_loss_weight * sum_j L(r / C + discount V_j(s'_j) - Q_j(s_j, a_j)),
+//              C = sum_k c_k, beside the team loss: every agent's own TD loss on an even share of the team
+//              return (a Q_j that fits it is 1/C of it, so sum_j c_j Q_j = Q_team: the two terms agree).
 // An agent whose team weight is 0 is outside the loss: like a PyTorch parameter without a gradient,
 // its optimiser does not step and its prediction weights stay unchanged (its target still soft-updates).
 #pragma once
@@ -103,6 +106,7 @@ struct UpdateOptions {
   double reward_clip = 0;        // 0: no clip
   double reward_scale = 1;       // r multiplied by it in y (after the clip); 1: the paper's rewards
   double team_weight_mean = 0;   // kRelational: > 0 scales c_j to this mean; 0: the graph's c_j
+  double share_loss_weight = 0;  // kRelational: > 0 adds the agents' share losses; 0: the team loss alone
   // kBf16 (TdUpdater<float> only, a CPU with AVX512_BF16): the hidden-to-hidden layers' products of the
   // prediction and target passes take bf16 operands (common/learning/mlp_bf16.h). The parameters, Adam's
   // state, the soft target update, the K-coefficient products with phi and their max, y and the loss stay fp32.
@@ -115,8 +119,9 @@ struct UpdateOptions {
 };
 
 struct UpdateDiagnostics {
-  double loss = 0;           // RQF: mean (y - Q_team)^2; IQF: sum over agents of loss_j (each agent
-                             // descends its own term)
+  double loss = 0;           // RQF: mean (y - Q_team)^2 (+ share_loss); IQF: sum over agents of loss_j (each
+                             // agent descends its own term): what the update descends
+  double share_loss = 0;     // kRelational with share_loss_weight > 0: the weighted share term inside `loss`
   double mean_q = 0;         // mean over agents and batch of Q_j(s_j, a_j)
   double mean_abs_td = 0;    // RQF: mean |y - Q_team|; IQF: mean over agents and batch of |y_j - Q_j|
   double gradient_norm = 0;  // L2 norm of all agents' gradients together, before any clip

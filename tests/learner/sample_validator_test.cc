@@ -16,7 +16,12 @@ using testing::MakeBatch;
 
 constexpr uint64_t kHash = 0x1234abcdULL;
 
-SampleValidator MakeValidator() { return SampleValidator(SampleExpectations{kRunId, kHash, ReplayShape{}}); }
+SampleValidator MakeValidator() {
+  SampleExpectations expectations;
+  expectations.run_id = kRunId;
+  expectations.config_hash = kHash;
+  return SampleValidator(expectations);
+}
 
 TEST(SampleValidatorTest, AcceptsAWellFormedBatchOfThisRun) {
   SampleValidator validator = MakeValidator();

@@ -102,6 +102,13 @@ declare -A variants=(
   [iqf_str_d10_n3_tau005]="learner.algorithm=IQF learner.loss=HUBER learner.huber_delta=10 learner.n_step=3 learner.tau=0.005"
   [str_d10_n3_upd5]="learner.loss=HUBER learner.huber_delta=10 learner.n_step=3 learner.env_steps_per_update=5"
   [iqf_str_d10_n3_upd5]="learner.algorithm=IQF learner.loss=HUBER learner.huber_delta=10 learner.n_step=3 learner.env_steps_per_update=5"
+  # The agents' share loss beside the team's (learner.share_loss_weight): RQF only (IQF is unchanged by it).
+  [str_d10_n3_share1]="learner.loss=HUBER learner.huber_delta=10 learner.n_step=3 learner.share_loss_weight=1"
+  [str_d10_n3_share025]="learner.loss=HUBER learner.huber_delta=10 learner.n_step=3 learner.share_loss_weight=0.25"
+  [str_d10_n3_lr3e5]="learner.loss=HUBER learner.huber_delta=10 learner.n_step=3 learner.learning_rate=0.00003"
+  [iqf_str_d10_n3_lr3e5]="learner.algorithm=IQF learner.loss=HUBER learner.huber_delta=10 learner.n_step=3 learner.learning_rate=0.00003"
+  [str_d10_n3_lr3e4]="learner.loss=HUBER learner.huber_delta=10 learner.n_step=3 learner.learning_rate=0.0003"
+  [iqf_str_d10_n3_lr3e4]="learner.algorithm=IQF learner.loss=HUBER learner.huber_delta=10 learner.n_step=3 learner.learning_rate=0.0003"
   [str_huber_r001_upd5]="learner.loss=HUBER learner.reward_scale=0.01 learner.env_steps_per_update=5"
   [iqf_str_huber_r001_upd5]="learner.algorithm=IQF learner.loss=HUBER learner.reward_scale=0.01 learner.env_steps_per_update=5"
 )

@@ -141,7 +141,9 @@ TEST(ConfigValidatorTest, RangesOfTheStabilisers) {
   EXPECT_EQ(OnlyIssue({"learner.reward_scale=0"}), "learner.reward_scale must be in (0, inf), got 0");
   EXPECT_EQ(OnlyIssue({"learner.n_step=0"}), "learner.n_step must be in [1, 100], got 0");
   EXPECT_EQ(OnlyIssue({"learner.team_weight_mean=-1"}), "learner.team_weight_mean must be in [0, inf), got -1");
-  EXPECT_THAT(Issues({"learner.reward_scale=0.01", "learner.n_step=3", "learner.team_weight_mean=0.25"}),
+  EXPECT_EQ(OnlyIssue({"learner.share_loss_weight=-0.5"}), "learner.share_loss_weight must be in [0, inf), got -0.5");
+  EXPECT_THAT(Issues({"learner.reward_scale=0.01", "learner.n_step=3", "learner.team_weight_mean=0.25",
+                      "learner.share_loss_weight=1"}),
               IsEmpty());
   // A qualifying field is checked whatever the choice it qualifies: a bad value is never kept unseen.
   EXPECT_THAT(Issues({"learner.huber_delta=-1", "learner.top_fraction=2", "exploration.inverse_power=-1"}),

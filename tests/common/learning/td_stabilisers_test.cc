@@ -1,6 +1,6 @@
 // The stabilisers of the TD update (none is in the paper): the Huber loss, the double-Q and top-fraction-mean
 // bootstrap targets, the global gradient-norm clip, the reward clip and scale, per-sample (n-step) bootstrap
-// discounts and normalised team weights, each against a hand computation or an equivalent update.
+// discounts, normalised team weights and the agents' share loss, each against a hand computation or an equivalent update.
 #include <algorithm>
 #include <cmath>
 
@@ -324,6 +324,73 @@ TEST(TdStabilisersTest, ATeamWeightMeanScalesPaperAftersWeightsAndKeepsTheirRati
   const double loss_a = a.RelationalUpdate(team_a, batch, after, rng_a).loss;
   const double loss_b = b.ComputeLossAndGradients(UpdateRule::kRelational, team_b, batch, scaled, rng_b).loss;
   EXPECT_NEAR(loss_a, loss_b, 1e-12);
+}
+
+TEST(TdStabilisersTest, RelationalShareLossGradientMatchesFiniteDifferences) {
+  UpdateOptions share;
+  share.share_loss_weight = 0.7;
+  ExpectLossGradientMatchesFiniteDifferences(UpdateRule::kRelational, share);
+  share.loss = HuberInsideTheTdRange(UpdateRule::kRelational).loss;
+  ExpectLossGradientMatchesFiniteDifferences(UpdateRule::kRelational, share);
+}
+
+// The share term by hand (the squared loss is the mean square):
+//   share_loss_weight * sum_j mean_b (r_b / C + gamma (1 - d_b) V_j(s'_b) - Q_j(s_b, a_b))^2,  C = sum_k c_k,
+// added to the team loss, which is itself unchanged.
+TEST(TdStabilisersTest, TheShareLossIsEachAgentsTdLossOnAnEvenShareOfTheTeamReward) {
+  auto team = SmallTeam<double>(kFdAgents, 81);
+  const JointBatch<double> batch = RandomBatch<double>(kFdAgents, 4, 9, 82);
+  UpdateOptions share = ExactMaximizerOptions();
+  share.share_loss_weight = 0.5;
+  TdUpdater<double> with_share(share, nullptr), team_only(ExactMaximizerOptions(), nullptr);
+  Rng rng_a(7), rng_b(7);
+  const UpdateDiagnostics a = with_share.ComputeLossAndGradients(UpdateRule::kRelational, team, batch, kFdWeights, rng_a);
+  const UpdateDiagnostics b = team_only.ComputeLossAndGradients(UpdateRule::kRelational, team, batch, kFdWeights, rng_b);
+  const double weight_sum = kFdWeights[0] + kFdWeights[1] + kFdWeights[2];
+  double hand = 0;
+  for (int j = 0; j < kFdAgents; ++j) {
+    Vector<double> target_max;
+    Matrix<double> argmax;
+    ExactTargetMax(team[j], batch.next_observations[j], &target_max, &argmax);
+    MlpWorkspace<double> ws;
+    Matrix<double> phi;
+    Vector<double> q;
+    team[j].prediction.Values(batch.observations[j], batch.actions[j], &ws, &phi, &q);
+    for (int i = 0; i < 9; ++i) {
+      const double y = batch.rewards[i] / weight_sum + 0.99 * (1 - batch.terminals[i]) * target_max[i];
+      hand += share.share_loss_weight * (y - q[i]) * (y - q[i]) / 9;
+    }
+  }
+  EXPECT_NEAR(a.share_loss, hand, 1e-12);
+  EXPECT_NEAR(a.loss, b.loss + hand, 1e-12);
+  EXPECT_EQ(b.share_loss, 0);
+}
+
+// IQF's loss is already each agent's own: the share term is RQF's and SUM's only.
+TEST(TdStabilisersTest, TheShareLossLeavesIqfUnchanged) {
+  auto team = SmallTeam<double>(kFdAgents, 83);
+  const JointBatch<double> batch = RandomBatch<double>(kFdAgents, 4, 9, 84);
+  UpdateOptions share = ExactMaximizerOptions();
+  share.share_loss_weight = 2;
+  TdUpdater<double> with_share(share, nullptr), plain(ExactMaximizerOptions(), nullptr);
+  Rng rng_a(8), rng_b(8);
+  const UpdateDiagnostics a = with_share.ComputeLossAndGradients(UpdateRule::kIndependent, team, batch, {}, rng_a);
+  const UpdateDiagnostics b = plain.ComputeLossAndGradients(UpdateRule::kIndependent, team, batch, {}, rng_b);
+  EXPECT_EQ(a.loss, b.loss);
+  for (int j = 0; j < kFdAgents; ++j) EXPECT_EQ(with_share.gradient(j), plain.gradient(j));
+}
+
+TEST(TdStabilisersTest, AnAgentWithZeroTeamWeightHasNoShareLoss) {
+  auto team = SmallTeam<double>(kFdAgents, 85);
+  const JointBatch<double> batch = RandomBatch<double>(kFdAgents, 4, 9, 86);
+  const std::vector<double> weights = {0.0, 1.0, 3.0};
+  UpdateOptions share = ExactMaximizerOptions();
+  share.share_loss_weight = 1;
+  TdUpdater<double> updater(share, nullptr);
+  Rng rng(9);
+  const UpdateDiagnostics diag = updater.ComputeLossAndGradients(UpdateRule::kRelational, team, batch, weights, rng);
+  EXPECT_GT(diag.share_loss, 0);
+  EXPECT_EQ(updater.gradient(0).squaredNorm(), 0);
 }
 
 TEST(TdStabilisersTest, TwinMinBootstrapsFromTheSmallerOfTheTwoTargetMaxima) {
