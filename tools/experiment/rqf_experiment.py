@@ -8,7 +8,8 @@
 Each run is <root>/<algo>-seed<k>, started with --set run.seed=k (plus every --set), on its own DDS domain
 (--dds-domain-base + its index in the grid) and topic prefix, so that --parallel runs never meet. Run again
 after an interruption: a complete run is skipped, an unfinished one resumed from its newest checkpoint
-(rqf-launch --resume), a missing one started. Ctrl-C / SIGTERM stop the running launchers cleanly (their
+(rqf-launch --resume; with --snapshot-replay the checkpoints hold the replay too, so that the resumed run keeps
+it), a missing one started. Ctrl-C / SIGTERM stop the running launchers cleanly (their
 runs stay resumable). rqf-launch's output goes to <root>/logs/<algo>-seed<k>.log. For speed the learner gets
 --update-threads 2 and the runs start without OPENBLAS_CORETYPE (--blas-kernel auto); see --help.
 
@@ -122,7 +123,10 @@ def launch_argv(args, slot):
     else:
         argv += ["--resume"]
     argv += ["--run-dir", plan.run_dir, "--dds-domain", str(domain), "--dds-prefix", f"rqfexp{plan.index}/",
-             "--update-threads", str(args.update_threads), "--no-progress"] + args.launch_arg
+             "--update-threads", str(args.update_threads), "--no-progress"]
+    if args.snapshot_replay:
+        argv += ["--snapshot-replay"]
+    argv += args.launch_arg
     return argv
 
 
@@ -141,6 +145,7 @@ def start(args, slot, log_dir):
         env = dict(os.environ)
         if args.blas_kernel == "auto":
             env.pop("OPENBLAS_CORETYPE", None)
+            env.pop("OPENBLAS_L2_SIZE", None)
         slot.process = subprocess.Popen(argv, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
                                         env=env, start_new_session=True, preexec_fn=_die_with_parent)
     except OSError as e:
@@ -239,6 +244,10 @@ def parse_args(argv):
                         help="auto (default): the runs start without OPENBLAS_CORETYPE, so OpenBLAS uses the kernel "
                              "it detects (measured 7.6 ms per update against 12.9 ms with this machine's "
                              "OPENBLAS_CORETYPE=Haswell, docs/BENCHMARKS.md); env: the environment as it is")
+    parser.add_argument("--snapshot-replay", action="store_true",
+                        help="every run's checkpoints also hold its replay (rqf-launch --snapshot-replay), so that "
+                             "a run resumed after an interruption continues with the replay it had instead of "
+                             "warming up an empty one (checkpoints of ~0.1-0.7 GB each)")
     parser.add_argument("--launch-arg", action="append", default=[], metavar="ARG",
                         help="extra argument for every rqf-launch, e.g. --launch-arg=--log-level=warn")
     parser.add_argument("--progress-period-s", type=float, default=30, help="progress line period (default 30)")

@@ -185,6 +185,20 @@ class ExperimentTest(unittest.TestCase):
         configs = [os.path.basename(c[c.index("--config") + 1]) for c in commands]
         self.assertEqual(configs[::5], ["strong-iqf.textproto", "strong-rqf.textproto", "strong-sum.textproto"])
 
+    def test_snapshot_replay_reaches_every_launch_and_is_off_by_default(self):
+        result = subprocess.run([EXPERIMENT, "--schedule", "strong", "--seeds", "1", "--root",
+                                 os.path.join(self.tmp, "strong"), "--dry-run", "--snapshot-replay",
+                                 "--launch-bin", LAUNCH],
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, timeout=30)
+        self.assertEqual(result.returncode, 0, result.stderr)
+        commands = [line.split() for line in result.stdout.splitlines() if line.startswith(LAUNCH)]
+        self.assertEqual(len(commands), 3)
+        self.assertTrue(all("--snapshot-replay" in c for c in commands))
+        without = subprocess.run([EXPERIMENT, "--schedule", "strong", "--seeds", "1", "--root",
+                                  os.path.join(self.tmp, "strong"), "--dry-run", "--launch-bin", LAUNCH],
+                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, timeout=30)
+        self.assertFalse(any("--snapshot-replay" in line for line in without.stdout.splitlines()))
+
 
 if __name__ == "__main__":
     unittest.main(verbosity=2)
