@@ -2,7 +2,7 @@
 
 Spec file (optional; `key = value` lines, # comments; the command line's flags win over it):
 
-    schedule = scaled                          # paper | scaled | stable | strong: the configs of the algorithms
+    schedule = scaled                          # paper | scaled | stable | strong | paper-strong: the configs
     seeds = 1 2 3
     root = runs/scaled
     parallel = 1
@@ -29,6 +29,8 @@ SCHEDULES = {
     # docs/RESULTS.md, "Learning strength"), the same for IQF, RQF and SUM.
     "strong": {"IQF": "configs/strong-iqf.textproto", "RQF": "configs/strong-rqf.textproto",
                "SUM": "configs/strong-sum.textproto"},
+    # The paper's schedule with the strong learner and evaluation rounds of 20 episodes (the configs' headers).
+    "paper-strong": {"IQF": "configs/paper-strong-iqf.textproto", "RQF": "configs/paper-strong-rqf.textproto"},
 }
 
 _ALGO = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
@@ -99,11 +101,11 @@ def read_spec_file(path):
 def build_grid(schedule, configs, seeds, sets, root, source_dir):
     """[RunPlan] of the grid, algorithms in the order IQF, RQF, SUM, then others; seeds in the given order."""
     if schedule is not None and schedule not in SCHEDULES:
-        raise SpecError(f"unknown schedule {schedule!r} (paper or scaled)")
+        raise SpecError(f"unknown schedule {schedule!r} ({', '.join(sorted(SCHEDULES))})")
     chosen = {a: os.path.join(source_dir, p) for a, p in SCHEDULES.get(schedule, {}).items()}
     chosen.update(configs)
     if not chosen:
-        raise SpecError("no configs: give --schedule paper|scaled or --config ALGO=FILE")
+        raise SpecError(f"no configs: give --schedule {'|'.join(sorted(SCHEDULES))} or --config ALGO=FILE")
     for algorithm, path in chosen.items():
         if not _ALGO.match(algorithm):
             raise SpecError(f"algorithm name {algorithm!r}: letters, digits and _ only")

@@ -33,7 +33,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
 sys.path.insert(0, os.path.join(HERE, "..", "report"))  # textproto.py, shared with rqf-report
 
-from experiment_spec import SpecError, build_grid, read_spec_file  # noqa: E402
+from experiment_spec import SCHEDULES, SpecError, build_grid, read_spec_file  # noqa: E402
 from run_state import RESUME, SKIP, START, RunStateError, decide, episodes_done, expected_run  # noqa: E402
 
 # Filled in by CMake when the script is installed into the build tree; the source-tree fallbacks let the
@@ -223,10 +223,11 @@ def parse_args(argv):
                                      formatter_class=argparse.RawDescriptionHelpFormatter,
                                      epilog=__doc__.split("\n\n", 1)[1])
     parser.add_argument("--spec", help="experiment spec file (see tools/experiment/experiment_spec.py)")
-    parser.add_argument("--schedule", choices=["paper", "scaled", "stable", "strong"],
+    parser.add_argument("--schedule", choices=sorted(SCHEDULES),
                         help="the configs of the algorithms: paper and scaled (IQF, RQF), stable (IQF, RQF, SUM, "
                              "RQF_C0 with the stabilised learner), strong (IQF, RQF, SUM with the learner of the "
-                             "learning-strength screening)")
+                             "learning-strength screening), paper-strong (IQF, RQF: the paper's schedule with that "
+                             "learner)")
     parser.add_argument("--config", action="append", default=[], metavar="ALGO=FILE",
                         help="one algorithm's config (repeatable; replaces the schedule's for ALGO)")
     parser.add_argument("--seeds", nargs="+", type=int, help="seeds (default 1 2 3, the paper's three runs)")

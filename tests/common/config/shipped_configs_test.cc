@@ -145,6 +145,34 @@ TEST(ShippedConfigsTest, StrongConfigsAreTheScaledOnesWithOneLearnerForAll) {
   }
 }
 
+// The paper-strong configs are the paper's with the strong learner's three fields (loss, its delta, n-step returns)
+// and evaluation rounds of 20 episodes (a departure issue 20 allows); the final tests keep 1,000 episodes.
+TEST(ShippedConfigsTest, PaperStrongConfigsAreThePapersWithTheStrongLearner) {
+  const config::LearnerConfig strong_learner = MustLoad("strong-rqf.textproto").learner();
+  for (const std::string algo : {"rqf", "iqf"}) {
+    config::RunConfig paper_strong = MustLoad("paper-strong-" + algo + ".textproto");
+    const config::RunConfig paper = MustLoad("paper-" + algo + ".textproto");
+    const config::LearnerConfig& learner = paper_strong.learner();
+    EXPECT_EQ(learner.loss(), strong_learner.loss()) << algo;
+    EXPECT_DOUBLE_EQ(learner.huber_delta(), strong_learner.huber_delta()) << algo;
+    EXPECT_EQ(learner.n_step(), strong_learner.n_step()) << algo;
+    EXPECT_EQ(paper_strong.evaluation().episodes_per_round(), 20) << algo;
+    EXPECT_EQ(paper_strong.evaluation().final_test_episodes(), 1000) << algo;
+    EXPECT_EQ(paper_strong.total_training_episodes(), 60000) << algo;
+    EXPECT_NE(paper_strong.transport().domain_id(), paper.transport().domain_id()) << algo;
+    config::LearnerConfig back = learner;
+    back.set_loss(paper.learner().loss());
+    back.set_huber_delta(paper.learner().huber_delta());
+    back.set_n_step(paper.learner().n_step());
+    EXPECT_EQ(back.SerializeAsString(), paper.learner().SerializeAsString()) << algo;
+    *paper_strong.mutable_learner() = paper.learner();
+    paper_strong.mutable_evaluation()->set_episodes_per_round(paper.evaluation().episodes_per_round());
+    *paper_strong.mutable_run() = paper.run();
+    *paper_strong.mutable_transport() = paper.transport();
+    EXPECT_EQ(paper_strong.SerializeAsString(), paper.SerializeAsString()) << algo;
+  }
+}
+
 // The detection config is stable-rqf whose schedule breaks the leg with no graph event, the detector switching.
 TEST(ShippedConfigsTest, TheDetectConfigIsStableRqfWithTheGraphSwitchLeftToTheDetector) {
   config::RunConfig detect = MustLoad("scaled-rqf-detect.textproto");

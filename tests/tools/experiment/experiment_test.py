@@ -185,6 +185,16 @@ class ExperimentTest(unittest.TestCase):
         configs = [os.path.basename(c[c.index("--config") + 1]) for c in commands]
         self.assertEqual(configs[::5], ["strong-iqf.textproto", "strong-rqf.textproto", "strong-sum.textproto"])
 
+    def test_the_paper_strong_schedule_is_iqf_and_rqf_at_the_papers_length(self):
+        result = subprocess.run([EXPERIMENT, "--schedule", "paper-strong", "--seeds", "1", "--root",
+                                 os.path.join(self.tmp, "paper-strong"), "--dry-run", "--launch-bin", LAUNCH],
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, timeout=30)
+        self.assertEqual(result.returncode, 0, result.stderr)
+        commands = [line.split() for line in result.stdout.splitlines() if line.startswith(LAUNCH)]
+        configs = [os.path.basename(c[c.index("--config") + 1]) for c in commands]
+        self.assertEqual(configs, ["paper-strong-iqf.textproto", "paper-strong-rqf.textproto"])
+        self.assertIn("(60000 episodes", result.stderr)
+
     def test_snapshot_replay_reaches_every_launch_and_is_off_by_default(self):
         result = subprocess.run([EXPERIMENT, "--schedule", "strong", "--seeds", "1", "--root",
                                  os.path.join(self.tmp, "strong"), "--dry-run", "--snapshot-replay",
