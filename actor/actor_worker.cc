@@ -366,14 +366,15 @@ TickOutcome ActorWorker::Tick() {
   return outcome;
 }
 
-void ActorWorker::Run(const std::atomic<bool>& cancel, std::chrono::microseconds idle_wait) {
+void ActorWorker::Run(const std::atomic<bool>& cancel, std::chrono::microseconds idle_wait,
+                      std::chrono::microseconds retry_wait) {
   while (!cancel.load(std::memory_order_relaxed)) {
     const TickOutcome outcome = Tick();
     if (outcome == TickOutcome::kStepped) continue;
     if (outcome == TickOutcome::kStopped) return;
     std::unique_lock<std::mutex> lock(inbox_mu_);
     if (outcome == TickOutcome::kBackPressure) {
-      inbox_cv_.wait_for(lock, idle_wait, [&] { return wake_; });
+      inbox_cv_.wait_for(lock, retry_wait, [&] { return wake_; });
     } else {
       inbox_cv_.wait_for(lock, idle_wait,
                          [&] { return wake_ || pending_control_ || !pending_weights_.empty(); });

@@ -148,10 +148,14 @@ class ActorWorker {
 
   // One unit of work (see the header comment); never blocks.
   TickOutcome Tick();
-  // Ticks until the control says stop or `cancel` is set; when a Tick cannot act it waits (up to
-  // `idle_wait`) for new weights or control, or retries the sink after it.
+  // Ticks until the control says stop or `cancel` is set. When a Tick cannot act for want of weights, control,
+  // credit or an eval round, it sleeps until OfferWeights, OfferControl, OnNewLearner or RequestWake wakes it
+  // (`idle_wait` is only the safety net: a train actor waits for credit most of a run, and a wake-up every few
+  // ms would take a core from the learner for nothing). A sink that refused an item (back-pressure) is retried
+  // after `retry_wait`, since nothing notifies its recovery.
   void Run(const std::atomic<bool>& cancel,
-           std::chrono::microseconds idle_wait = std::chrono::microseconds(2000));
+           std::chrono::microseconds idle_wait = std::chrono::milliseconds(50),
+           std::chrono::microseconds retry_wait = std::chrono::microseconds(2000));
   // Wakes a Run that waits (e.g. to notice `cancel`).
   void RequestWake();
   // The learner process changed (see "a new learner" above). Call before offering its first sample.

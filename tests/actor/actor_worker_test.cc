@@ -1,8 +1,10 @@
 #include "actor/actor_worker.h"
 
+#include <atomic>
 #include <chrono>
 #include <deque>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -453,6 +455,31 @@ TEST(ActorWorkerTest, StopsWhenTheControlSaysStop) {
   worker->Run(cancel);  // returns at once: stop
   EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(5));
   EXPECT_EQ(worker->stats().env_steps, 0);
+}
+
+// Waiting for credit, the worker sleeps until a control state wakes it, not until its idle wait (an hour here).
+TEST(ActorWorkerTest, AWorkerWaitingForCreditActsAsSoonAsNewCreditArrives) {
+  RecordingSink sink;
+  auto worker = MakeWorker(TestConfig(), &sink);
+  ASSERT_TRUE(worker->OfferWeights(MakeParams(1, 11)).ok());
+  ASSERT_TRUE(worker->OfferControl(MakeControl(60)).ok());
+  std::atomic<bool> cancel{false};
+  std::thread acting([&] { worker->Run(cancel, std::chrono::hours(1)); });
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  auto wait_for_steps = [&](int64_t steps) {
+    while (worker->stats().env_steps < steps && std::chrono::steady_clock::now() < deadline) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+    return worker->stats().env_steps;
+  };
+  EXPECT_EQ(wait_for_steps(60), 60);
+  ASSERT_TRUE(worker->OfferControl(MakeControl(120)).ok());
+  EXPECT_EQ(wait_for_steps(120), 120);
+  Control stop = MakeControl(120);
+  stop.stop(true);
+  ASSERT_TRUE(worker->OfferControl(stop).ok());
+  acting.join();  // Run returns on the stop without waiting out the hour
+  EXPECT_LT(std::chrono::steady_clock::now(), deadline);
 }
 
 TEST(ActorWorkerTest, SameActorIdAndSeedGiveTheSameTransitions) {
