@@ -57,6 +57,22 @@ bool ReplayBuffer::Continues(int64_t index, const MatrixRef<float>& observations
   return true;
 }
 
+namespace {
+
+// Asks for the cache lines of `count` floats from `values` on.
+inline void PrefetchFloats(const float* values, int count) {
+  const char* begin = reinterpret_cast<const char*>(values);
+  const char* end = reinterpret_cast<const char*>(values + count);
+  for (const char* p = begin; p < end; p += 64) __builtin_prefetch(p);
+  __builtin_prefetch(end - 1);
+}
+
+// How many slots ahead of the one being copied the gather asks for its lines: enough to cover a miss's latency
+// with the copies of the slots between, few enough that the lines are still there when used.
+constexpr int kPrefetchAhead = 8;
+
+}  // namespace
+
 void ReplayBuffer::Sample(int batch_size, Rng& rng, JointBatch<float>* batch, const NStepReturns& returns) const {
   std::lock_guard<std::mutex> lock(mu_);
   const int64_t n = std::min(inserted_, capacity_);
@@ -73,12 +89,11 @@ void ReplayBuffer::Sample(int batch_size, Rng& rng, JointBatch<float>* batch, co
   } else {
     batch->bootstrap_discounts.resize(0);
   }
+  sample_first_.resize(size_t(batch_size));
+  sample_last_.resize(size_t(batch_size));
+  // The slots and their returns, in the rng's order.
   for (int b = 0; b < batch_size; ++b) {
     const int64_t i = static_cast<int64_t>(rng.UniformInt(static_cast<uint64_t>(n)));
-    for (int j = 0; j < shape_.num_agents; ++j) {
-      batch->observations[j].col(b) = observations_[j].col(i);
-      batch->actions[j].col(b) = actions_[j].col(i);
-    }
     // The return from slot i along its episode: `last` is the slot of its m-th step.
     int64_t last = i;
     double reward = rewards_[i];
@@ -90,10 +105,30 @@ void ReplayBuffer::Sample(int batch_size, Rng& rng, JointBatch<float>* batch, co
       reward += discount * rewards_[last];
       discount *= returns.gamma;
     }
-    for (int j = 0; j < shape_.num_agents; ++j) batch->next_observations[j].col(b) = next_observations_[j].col(last);
+    sample_first_[size_t(b)] = i;
+    sample_last_[size_t(b)] = last;
     batch->rewards[b] = float(reward);
     batch->terminals[b] = terminals_[last];
     if (returns.n > 1) batch->bootstrap_discounts[b] = float(discount);
+  }
+  // Every agent's columns of those slots.
+  for (int j = 0; j < shape_.num_agents; ++j) {
+    const Matrix<float>& observations = observations_[size_t(j)];
+    const Matrix<float>& actions = actions_[size_t(j)];
+    const Matrix<float>& next_observations = next_observations_[size_t(j)];
+    const int obs_dim = shape_.observation_dim, action_dim = shape_.action_dim;
+    for (int b = 0; b < batch_size; ++b) {
+      if (b + kPrefetchAhead < batch_size) {
+        const int64_t first = sample_first_[size_t(b + kPrefetchAhead)];
+        const int64_t last = sample_last_[size_t(b + kPrefetchAhead)];
+        PrefetchFloats(observations.col(first).data(), obs_dim);
+        PrefetchFloats(actions.col(first).data(), action_dim);
+        PrefetchFloats(next_observations.col(last).data(), obs_dim);
+      }
+      batch->observations[size_t(j)].col(b) = observations.col(sample_first_[size_t(b)]);
+      batch->actions[size_t(j)].col(b) = actions.col(sample_first_[size_t(b)]);
+      batch->next_observations[size_t(j)].col(b) = next_observations.col(sample_last_[size_t(b)]);
+    }
   }
 }
 

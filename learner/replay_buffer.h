@@ -60,6 +60,10 @@ class ReplayBuffer {
   // Fills `batch` with batch_size transitions drawn uniformly, with replacement, from those stored; with
   // returns.n > 1, each as the m-step return (m <= n) that starts there: reward sum_{k<m} gamma^k r_{t+k},
   // terminal and next observations of step t+m-1, bootstrap discount gamma^m.
+  // First the batch's slots are drawn and their returns composed, then every agent's observations, actions and
+  // next observations are gathered from them. The gather is where a large replay costs (each transition ~31
+  // random cache lines, a miss each once the storage is far larger than the caches), so it asks for the lines a
+  // few slots ahead (docs/BENCHMARKS.md, rqf-bench-replay: half the time of a gather without).
   // REQUIRES: size() > 0.
   void Sample(int batch_size, Rng& rng, JointBatch<float>* batch, const NStepReturns& returns = {}) const;
 
@@ -84,6 +88,8 @@ class ReplayBuffer {
   std::vector<int64_t> successors_;               // (capacity) all-time index of the next step, or -1
                                                   //                                     guarded by mu_
   int64_t inserted_ = 0;                          // guarded by mu_
+  // Sample's scratch: the batch's first and last slot of each return (batch_size each).  guarded by mu_
+  mutable std::vector<int64_t> sample_first_, sample_last_;
 
   // Whether all-time index `index` is still stored. REQUIRES: mu_ held.
   bool StoredLocked(int64_t index) const { return index >= 0 && index < inserted_ && index >= inserted_ - capacity_; }

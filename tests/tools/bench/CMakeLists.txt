@@ -5,3 +5,10 @@ if(TARGET rqf-bench-run)
   set_tests_properties(bench_run_test PROPERTIES LABELS "integration;bench" TIMEOUT 120
                        ENVIRONMENT "RQF_BENCH_RUN=${CMAKE_BINARY_DIR}/tools/bench/rqf-bench-run")
 endif()
+
+# rqf-bench-replay, tiny (two small replays, ~1 s): every field there and finite, the values not checked.
+if(TARGET rqf-bench-replay)
+  add_test(NAME bench_replay_test COMMAND ${RQF_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/bench_replay_test.py)
+  set_tests_properties(bench_replay_test PROPERTIES LABELS "unit;bench" TIMEOUT 120
+                       ENVIRONMENT "RQF_BENCH_REPLAY=${CMAKE_BINARY_DIR}/tools/bench/rqf-bench-replay")
+endif()
