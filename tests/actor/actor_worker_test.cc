@@ -457,14 +457,16 @@ TEST(ActorWorkerTest, StopsWhenTheControlSaysStop) {
   EXPECT_EQ(worker->stats().env_steps, 0);
 }
 
-// Waiting for credit, the worker sleeps until a control state wakes it, not until its idle wait (an hour here).
+// Waiting for credit, the worker sleeps until a control state wakes it, not until its idle wait (30 s here, so
+// that a worker that is never woken still ends the test in bounded time, and fails it).
 TEST(ActorWorkerTest, AWorkerWaitingForCreditActsAsSoonAsNewCreditArrives) {
   RecordingSink sink;
   auto worker = MakeWorker(TestConfig(), &sink);
   ASSERT_TRUE(worker->OfferWeights(MakeParams(1, 11)).ok());
   ASSERT_TRUE(worker->OfferControl(MakeControl(60)).ok());
   std::atomic<bool> cancel{false};
-  std::thread acting([&] { worker->Run(cancel, std::chrono::hours(1)); });
+  constexpr auto kIdleWait = std::chrono::seconds(30);
+  std::thread acting([&] { worker->Run(cancel, kIdleWait); });
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
   auto wait_for_steps = [&](int64_t steps) {
     while (worker->stats().env_steps < steps && std::chrono::steady_clock::now() < deadline) {
@@ -478,8 +480,10 @@ TEST(ActorWorkerTest, AWorkerWaitingForCreditActsAsSoonAsNewCreditArrives) {
   Control stop = MakeControl(120);
   stop.stop(true);
   ASSERT_TRUE(worker->OfferControl(stop).ok());
-  acting.join();  // Run returns on the stop without waiting out the hour
-  EXPECT_LT(std::chrono::steady_clock::now(), deadline);
+  const auto stopped_at = std::chrono::steady_clock::now();
+  acting.join();  // returns after at most one idle wait even if the stop did not wake it
+  EXPECT_LT(std::chrono::steady_clock::now() - stopped_at, kIdleWait / 3);
+  EXPECT_LT(stopped_at, deadline);
 }
 
 TEST(ActorWorkerTest, SameActorIdAndSeedGiveTheSameTransitions) {
