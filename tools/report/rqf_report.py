@@ -10,7 +10,8 @@ name is not its algorithm's, else its algorithm (learner.algorithm of its config
 exp/report for `--runs exp/*`): fig2.png + fig2.csv (the final tests as markers at their episode),
 fig3.png, table1.md + table1.csv + table1.png,
 recovery.md + recovery.csv (the episodes each run took to regain its pre-malfunction reward, recovery.py; the
-mean's 95% interval clipped at 0),
+mean's 95% interval clipped at 0), claims.md + claims.csv (the paper's claims as paired differences over seeds:
+RQF - IQF and RQF - SUM in each phase's final-test reward and stable fraction, claims.py),
 learner.png + learner.csv (the learners' diagnostics: mean Q, |TD error|, loss, maximisation gap, c_j and
 greedy-action statistics against updates, and where a run diverged), and notes.txt (missing data: unfinished
 runs, fewer seeds than the paper's three, absent final tests, rounds without kept trajectories for Fig. 3;
@@ -124,6 +125,7 @@ def main(argv=None):
     # Imported here so that bad input is reported without waiting for matplotlib.
     from figures import write_fig2, write_fig3
     from learner_curves import LearnerCsvError, LearnerCurve, write_learner_curves
+    from claims import write_claims
     from recovery import write_recovery
     from table1 import write_table1
 
@@ -140,6 +142,7 @@ def main(argv=None):
     write_fig3(groups, out("fig3.png"), fig3_notes)
     write_table1(groups, out("table1.md"), out("table1.csv"), out("table1.png"), notes)
     recovery_lines = write_recovery(groups, out("recovery.md"), out("recovery.csv"))
+    claim_lines = write_claims(groups, out("claims.md"), out("claims.csv"))
     curves = []
     for label, runs_ in groups.items():
         for run in runs_:
@@ -166,8 +169,10 @@ def main(argv=None):
             print(f"rqf-report: missing data: {n}")
     for line in recovery_lines[2:-2]:
         print(f"rqf-report: recovery: {line}")
+    for line in claim_lines[2:]:
+        print(f"rqf-report: claim: {line}")
     print(f"rqf-report: wrote fig2.png fig2.csv fig3.png table1.md table1.csv table1.png recovery.md recovery.csv "
-          f"{'learner.png learner.csv ' if curves else ''}notes.txt to "
+          f"claims.md claims.csv {'learner.png learner.csv ' if curves else ''}notes.txt to "
           f"{os.path.abspath(args.out)}")
     for path in videos:
         print(f"rqf-report: wrote {path}")

@@ -1,6 +1,7 @@
 #!/usr/bin/python3
 """The report's parts that need no run: the text-format reader, the Student t interval, the learner
-diagnostics, the departures from the paper's settings, the recovery time and the grouping of runs."""
+diagnostics, the departures from the paper's settings, the recovery time, the paired claims and the grouping
+of runs."""
 
 import csv
 import os
@@ -12,6 +13,7 @@ import unittest
 sys.path.insert(0, os.environ.get("RQF_REPORT_DIR", os.path.join(os.path.dirname(__file__), "..", "..", "..",
                                                                  "tools", "report")))
 
+import claims  # noqa: E402
 import learner_curves  # noqa: E402
 import paper_settings  # noqa: E402
 import recovery  # noqa: E402
@@ -165,6 +167,75 @@ class RecoveryTest(unittest.TestCase):
             lines = recovery.write_recovery({"IQF": runs}, os.path.join(tmp, "r.md"), os.path.join(tmp, "r.csv"))
         self.assertIn("| IQF | 233 [0, 807] | 3 of 3 | seed 1: 100, seed 2: 500, seed 3: 100 |", lines)
         self.assertEqual(recovery.recovery_cell(300.0, 50.0), "300 [250, 350]")
+
+
+class FakeFinalTest:
+    def __init__(self, mean_return, stable_fraction):
+        self.mean_return, self.stable_fraction = mean_return, stable_fraction
+
+
+class FakeTestedRun:
+    """A run with final tests {phase: (mean_return, stable_fraction)}; a phase left out has none."""
+
+    def __init__(self, seed, tests):
+        self.seed = seed
+        self.tests = {phase: FakeFinalTest(*t) for phase, t in tests.items()}
+
+    def final_test(self, phase):
+        return self.tests.get(phase)
+
+
+class ClaimsTest(unittest.TestCase):
+    def groups(self):
+        # RQF - IQF before: +10, +20, +30 (mean 20, t interval 4.303 * 10 / sqrt(3) = 24.8: includes 0);
+        # after: +50, +60, +70 (mean 60 +- 24.8: RQF above at 95%). SUM lacks seed 3 and its test after in seed 2.
+        return {
+            "IQF": [FakeTestedRun(s, {0: (b, 0.5), 1: (a, 0.9)}) for s, b, a in ((1, 0, 0), (2, 0, 0), (3, -20, 10))],
+            "RQF": [FakeTestedRun(s, {0: (b, 0.6), 1: (a, 0.8)}) for s, b, a in ((1, 10, 50), (2, 20, 60), (3, 10, 80))],
+            "SUM": [FakeTestedRun(1, {0: (30, 0.6), 1: (40, 0.8)}), FakeTestedRun(2, {0: (25, 0.6)})],
+        }
+
+    def find(self, diffs, second, phase, metric):
+        [d] = [d for d in diffs if d.second == second and d.phase == phase and d.metric == metric]
+        return d
+
+    def test_differences_are_paired_by_seed_and_the_interval_is_students_t(self):
+        diffs = claims.paired_differences(self.groups())
+        before = self.find(diffs, "IQF", "before", "reward")
+        self.assertEqual(before.seeds, [1, 2, 3])
+        self.assertEqual(before.differences, [10, 20, 30])
+        self.assertAlmostEqual(before.mean, 20.0)
+        self.assertAlmostEqual(before.ci95, 4.3027 * 10 / 3 ** 0.5, places=3)
+        self.assertEqual(before.verdict(), "neither at 95% (the interval includes 0)")
+        self.assertEqual(self.find(diffs, "IQF", "after", "reward").verdict(), "RQF above IQF at 95%")
+        stable_after = self.find(diffs, "IQF", "after", "stable")
+        self.assertEqual(stable_after.verdict(), "IQF above RQF at 95%")  # -0.1 in every seed: no spread
+
+    def test_only_seeds_both_groups_tested_are_paired_and_one_seed_gives_no_interval(self):
+        diffs = claims.paired_differences(self.groups())
+        self.assertEqual(self.find(diffs, "SUM", "before", "reward").seeds, [1, 2])
+        after = self.find(diffs, "SUM", "after", "reward")
+        self.assertEqual((after.seeds, after.differences), ([1], [10]))
+        self.assertEqual(after.verdict(), "one seed: no interval")
+
+    def test_a_comparison_needs_both_groups(self):
+        groups = self.groups()
+        del groups["SUM"]
+        self.assertEqual({d.second for d in claims.paired_differences(groups)}, {"IQF"})
+        self.assertEqual(claims.paired_differences({"IQF": groups["IQF"]}), [])
+
+    def test_the_files_give_each_difference_its_row(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            lines = claims.write_claims(self.groups(), os.path.join(tmp, "c.md"), os.path.join(tmp, "c.csv"))
+            with open(os.path.join(tmp, "c.csv"), newline="") as f:
+                rows = list(csv.DictReader(f))
+            self.assertEqual(sorted(os.listdir(tmp)), ["c.csv", "c.md"])
+        self.assertEqual(len(rows), 8)
+        row = [r for r in rows if r["comparison"] == "RQF-IQF" and r["phase"] == "after" and r["metric"] == "reward"][0]
+        self.assertEqual((row["seeds"], row["differences"]), ("1 2 3", "50 60 70"))
+        self.assertAlmostEqual(float(row["mean"]), 60.0)
+        self.assertIn("| RQF − IQF | after | reward | 1: +50.0, 2: +60.0, 3: +70.0 | +60.0 ± 24.8 | "
+                      "RQF above IQF at 95% |", lines)
 
 
 class FakeRunDir:

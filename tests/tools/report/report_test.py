@@ -79,7 +79,7 @@ class ReportTest(unittest.TestCase):
     def test_report_writes_figures_table_and_notes(self):
         self.assertEqual(self.result.returncode, 0, self.result.stderr)
         for name in ("fig2.png", "fig2.csv", "fig3.png", "table1.md", "table1.csv", "table1.png", "learner.png",
-                     "learner.csv", "notes.txt"):
+                     "learner.csv", "notes.txt", "claims.md", "claims.csv"):
             path = os.path.join(self.out, name)
             self.assertTrue(os.path.isfile(path), name)
             self.assertGreater(os.path.getsize(path), 100, name)
@@ -121,6 +121,20 @@ class ReportTest(unittest.TestCase):
                     else:
                         self.assertEqual(row["ci95"], "")
                         self.assertEqual(printed, f"{mean:.2f} (1 seed, no CI)")
+
+    def test_the_claims_pair_the_seeds_both_groups_have(self):
+        with open(os.path.join(self.out, "claims.csv"), newline="") as f:
+            rows = {(r["comparison"], r["phase"], r["metric"]): r for r in csv.DictReader(f)}
+        for phase_index, phase in ((0, "before"), (1, "after")):
+            finals = {}
+            for algorithm in ("RQF", "IQF"):
+                [test] = [r for r in eval_rows(self.run_dir(algorithm, 1))
+                          if r["final_test"] == "1" and int(r["phase"]) == phase_index]
+                finals[algorithm] = float(test["mean_return"])
+            row = rows[("RQF-IQF", phase, "reward")]
+            self.assertEqual(row["seeds"], "1")  # IQF ran seed 1 only: RQF's seed 2 has no pair
+            self.assertAlmostEqual(float(row["mean"]), finals["RQF"] - finals["IQF"], places=4)
+            self.assertEqual((row["ci95"], row["verdict"]), ("", "one seed: no interval"))
 
     def test_table_carries_the_papers_numbers(self):
         with open(os.path.join(self.out, "table1.md")) as f:
