@@ -37,6 +37,7 @@
 #include "common/learning/q_functional.h"
 #include "common/rng.h"
 #include "tools/bench/cpu_info.h"
+#include "tools/bench/median.h"
 
 namespace rqf {
 namespace {
@@ -63,10 +64,7 @@ double ThreadCpuSeconds() {
   return ts.tv_sec + 1e-9 * ts.tv_nsec;
 }
 
-double Median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v[v.size() / 2];
-}
+using bench::Median;
 
 // A timed workload: run(calls) performs calls x units_per_call env steps (or joint actions).
 struct Workload {

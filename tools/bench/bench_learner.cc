@@ -27,6 +27,7 @@
 #include "common/learning/td_update.h"
 #include "tools/bench/blas_kernel.h"
 #include "tools/bench/cpu_info.h"
+#include "tools/bench/median.h"
 #include "tools/bench/flop_peak.h"
 
 namespace rqf {
@@ -49,11 +50,7 @@ struct Options {
   std::string torch_script = std::string(RQF_SOURCE_DIR) + "/tools/bench/run_torch_reference.sh";
 };
 
-double Median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  const size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
+using bench::Median;
 
 // FLOPs of one update, counted as 2 per multiply-add of the matrix products (elementwise work is not
 // counted): per agent, the prediction's forward, its backward (weight gradients of every layer, input

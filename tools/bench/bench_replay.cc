@@ -18,6 +18,7 @@
 #include "common/rng.h"
 #include "learner/replay_buffer.h"
 #include "tools/bench/cpu_info.h"
+#include "tools/bench/median.h"
 
 namespace rqf {
 namespace {
@@ -62,10 +63,7 @@ void Fill(ReplayBuffer& replay, Rng& rng) {
   }
 }
 
-double Median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v[v.size() / 2];
-}
+using bench::Median;
 
 struct Row {
   int64_t capacity = 0;

@@ -39,6 +39,7 @@
 #include "common/transport/participant_config.h"
 #include "tools/bench/blas_kernel.h"
 #include "tools/bench/cpu_info.h"
+#include "tools/bench/median.h"
 #include "tools/launch/launcher.h"
 #include "tools/train/in_process_run.h"
 
@@ -225,11 +226,7 @@ StatusOr<RunResult> RunInProcessMode(const Options& o, const config::RunConfig& 
   return r;
 }
 
-double Median(std::vector<double> v) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
-}
+using bench::Median;
 
 struct Row {
   int actors = 0;
