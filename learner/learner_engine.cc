@@ -51,6 +51,7 @@ std::string LearnerEngineOptions::Validate() const {
   if (update_threads < 1) return "update_threads must be >= 1";
   if (stats_every_updates < 1) return "stats_every_updates must be >= 1";
   if (keep_checkpoints < 1) return "keep_checkpoints must be >= 1";
+  if (wait_for_train_actors < 0) return "wait_for_train_actors must be >= 0";
   return "";
 }
 
@@ -118,6 +119,7 @@ LearnerEngine::LearnerEngine(const config::RunConfig& config, LearnerEngineOptio
             config.evaluation().trajectories_to_keep(), config.evaluation().final_test_episodes()) {
   std::lock_guard<std::mutex> lock(mu_);
   RefreshUpdateGraphLocked();
+  actors_joined_ = options_.wait_for_train_actors <= 0;
 }
 
 LearnerEngine::~LearnerEngine() {
@@ -461,6 +463,7 @@ std::string LearnerEngine::StatusJsonLocked() const {
       .Add("epsilon", epsilon_.At(global_episodes_))
       .Add("weights_version", published_version_)
       .Add("operator_paused", operator_paused_)
+      .Add("waiting_for_train_actors", actors_joined_ ? 0 : options_.wait_for_train_actors - int(train_actors_joined_.size()))
       .Add("final_test_pending", eval_.final_test_pending())
       .Raw("graph", JsonLine().Raw("edges", edges).Raw("team_weights", team_weights).str())
       .Raw("malfunctions", malfunctions)
@@ -553,7 +556,7 @@ void LearnerEngine::OnEvalActorVersion(uint32_t actor_id, uint64_t version,
 }
 
 bool LearnerEngine::TrainingFrozenLocked() const {
-  return operator_paused_ || eval_.final_test_pending() || global_episodes_ >= config_.total_training_episodes();
+  return !actors_joined_ || operator_paused_ || eval_.final_test_pending() || global_episodes_ >= config_.total_training_episodes();
 }
 
 bool LearnerEngine::DoneLocked() const { return end_test_done_ && eval_.idle(); }
@@ -742,7 +745,14 @@ Control LearnerEngine::ControlState() const {
 
 int64_t LearnerEngine::OnActorSentCount(uint32_t actor_id, uint64_t env_steps_sent,
                                         std::chrono::steady_clock::time_point now) {
-  return validator_.OnActorSentCount(actor_id, env_steps_sent, now, options_.lost_transitions_grace);
+  const int64_t lost = validator_.OnActorSentCount(actor_id, env_steps_sent, now, options_.lost_transitions_grace);
+  std::lock_guard<std::mutex> lock(mu_);
+  if (train_actors_joined_.insert(actor_id).second && !actors_joined_ &&
+      int(train_actors_joined_.size()) >= options_.wait_for_train_actors) {
+    actors_joined_ = true;
+    spdlog::info("learner: {} train actors joined; training starts", train_actors_joined_.size());
+  }
+  return lost;
 }
 
 bool LearnerEngine::ReissueStalledEvalRound(std::chrono::steady_clock::time_point now) {
@@ -791,6 +801,8 @@ LearnerStats LearnerEngine::Stats() const {
   stats.insert_credit = TrainingFrozenLocked() ? 0 : limiter_.InsertCredit();
   stats.training_paused = eval_.final_test_pending();
   stats.operator_paused = operator_paused_;
+  stats.train_actors_joined = int(train_actors_joined_.size());
+  stats.waiting_for_actors = !actors_joined_;
   stats.done = DoneLocked();
   stats.eval_rounds_done = eval_.rounds_done();
   stats.final_tests_done = eval_.final_tests_done();

@@ -40,6 +40,7 @@
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -96,6 +97,11 @@ struct LearnerEngineOptions {
   // (OnActorSentCount). Longer than a batch's way through DDS on a loaded machine; a batch that comes later
   // still is received all the same (the lost count goes down again).
   std::chrono::milliseconds lost_transitions_grace{5000};
+  // Train actors (distinct ids, heard through OnActorSentCount) that must have joined before any train actor gets
+  // insert credit; 0 = start at once. Across hosts an actor can take seconds to discover the learner, and a short
+  // run would otherwise be over before it joins. Met once, it stays met: an actor that dies later does not freeze
+  // the run. Not kept in checkpoints: a resumed learner waits again.
+  int wait_for_train_actors = 0;
 
   // Empty if valid, else a message naming the field.
   std::string Validate() const;
@@ -114,6 +120,8 @@ struct LearnerStats {
   int64_t insert_credit = 0;     // env steps the actors may still send, all actors together
   bool training_paused = false;  // a final test is pending: train actors get no credit
   bool operator_paused = false;  // an operator's pause holds the train actors (ApplyCommand)
+  int train_actors_joined = 0;   // distinct train actor ids heard (OnActorSentCount)
+  bool waiting_for_actors = false;  // fewer than options.wait_for_train_actors have joined: no credit yet
   bool done = false;             // total_training_episodes reached and the final test done
   int64_t eval_rounds_done = 0;
   int64_t final_tests_done = 0;
@@ -145,7 +153,7 @@ class LearnerEngine {
   // A train actor's heartbeat says it has sent `env_steps_sent` env steps (by its count of the insert credit):
   // what of them has not arrived options.lost_transitions_grace later is counted lost, so that the credit
   // survives samples lost at the tail of its stream (learner/actor_ledger.h). Returns the env steps newly
-  // counted lost. Any thread.
+  // counted lost. The heartbeat also counts its actor as joined (options.wait_for_train_actors). Any thread.
   int64_t OnActorSentCount(uint32_t actor_id, uint64_t env_steps_sent, std::chrono::steady_clock::time_point now);
 
   // Counts a train episode (train.csv, epsilon, schedule, evaluation) or adds an eval episode to the
@@ -324,6 +332,8 @@ class LearnerEngine {
   std::vector<double> recent_action_square_;  // guarded by mu_; empty until the first accepted batch
   CommandLedger commands_;       // operator commands replied to, by id
   bool operator_paused_ = false;  // an operator's pause is in force
+  std::set<uint32_t> train_actors_joined_;  // ids heard by heartbeat
+  bool actors_joined_ = true;  // options.wait_for_train_actors met (or 0); set by the constructor
   int64_t episode_reports_ = 0;  // every OnEpisode call, accepted or not (Control.episode_reports)
   int64_t global_episodes_ = 0;
   int64_t updates_base_ = 0;    // updates before a restore whose replay was not restored

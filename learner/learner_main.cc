@@ -58,6 +58,7 @@ struct Flags {
   int control_period_ms = 50;
   int log_period_ms = 5000;
   int lost_grace_ms = 5000;
+  int wait_for_train_actors = 0;
   int another_run_check_ms = 2000;
   int64_t test_drop_every_nth_batch = 0;
 };
@@ -169,6 +170,7 @@ rqf::Status RunLearner(const Flags& flags, const CLI::App& app) {
   engine_options.stats_every_updates = flags.stats_every_updates;
   engine_options.snapshot_replay = flags.snapshot_replay;
   engine_options.lost_transitions_grace = std::chrono::milliseconds(flags.lost_grace_ms);
+  engine_options.wait_for_train_actors = flags.wait_for_train_actors;
   RQF_ASSIGN_OR_RETURN(std::unique_ptr<rqf::LearnerEngine> engine,
                        rqf::LearnerEngine::Create(config, engine_options));
   if (!flags.resume) {
@@ -257,6 +259,11 @@ int main(int argc, char** argv) {
                  "Env steps an actor's heartbeat says it sent count as lost (spent insert credit) when they have "
                  "not arrived this long after")
       ->check(CLI::Range(100, 3600000))
+      ->capture_default_str();
+  app.add_option("--wait-for-train-actors", flags.wait_for_train_actors,
+                 "Give no train actor insert credit until this many have joined (0 = start at once); across hosts, "
+                 "so that a short run is not over before a slow actor finds the learner. Met once, it stays met")
+      ->check(CLI::Range(0, 1024))
       ->capture_default_str();
   app.add_option("--another-run-check-ms", flags.another_run_check_ms,
                  "At start, listen this long for a live learner of another run on the same DDS domain and topic "

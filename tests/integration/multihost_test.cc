@@ -277,7 +277,10 @@ class MultiHostTest : public ::testing::Test {
           << discovery->output();
     }
 
-    std::vector<std::string> learner_args = {RQF_LEARNER_BINARY, "--run-dir", (run_dir_ / "run").string()};
+    // Both train actors must join before training starts: the smoke run lasts seconds, and an actor whose
+    // discovery lost packets could otherwise find the run over.
+    std::vector<std::string> learner_args = {RQF_LEARNER_BINARY, "--run-dir", (run_dir_ / "run").string(),
+                                             "--wait-for-train-actors", "2"};
     for (const std::string& flag : DdsFlags("learner")) learner_args.push_back(flag);
     ChildProcess learner(topology_.In(topology_.learner(), learner_args));
     ASSERT_TRUE(learner.running());

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -142,6 +143,39 @@ TEST(LearnerEngineTest, ThrottlesActorsThroughTheInsertCreditWhenUpdatesLag) {
   EXPECT_EQ(engine->Stats().insert_credit, 100);
   EXPECT_EQ(TotalCredit(engine->ControlState()), 200 + 100);
   EXPECT_EQ(engine->RunPendingUpdates(1000), 0);
+}
+
+TEST(LearnerEngineTest, GivesNoCreditUntilTheAwaitedTrainActorsHaveJoinedAndKeepsGivingItAfterwards) {
+  LearnerEngineOptions options;
+  options.run_id = kRunId;
+  options.wait_for_train_actors = 2;
+  auto created = LearnerEngine::Create(SmallConfig(), options);
+  ASSERT_TRUE(created.ok()) << created.status().ToString();
+  LearnerEngine& engine = *created.value();
+  const auto now = std::chrono::steady_clock::now();
+  EXPECT_EQ(TotalCredit(engine.ControlState()), 0);
+  EXPECT_TRUE(engine.Stats().waiting_for_actors);
+  engine.OnActorSentCount(0, 0, now);
+  engine.OnActorSentCount(0, 0, now);  // the same actor again: still one
+  EXPECT_EQ(TotalCredit(engine.ControlState()), 0);
+  EXPECT_EQ(engine.Stats().train_actors_joined, 1);
+  engine.OnActorSentCount(1, 0, now);
+  EXPECT_FALSE(engine.Stats().waiting_for_actors);
+  const Control control = engine.ControlState();
+  ASSERT_EQ(control.insert_credit().size(), 2u);
+  for (const InsertCredit& credit : control.insert_credit()) EXPECT_GT(credit.env_steps_allowed(), 0u);
+  // Actor 1 falls silent for good: the credit is not taken back, the run goes on with actor 0.
+  Rng rng(1);
+  ASSERT_EQ(engine.Ingest(MakeBatch(engine.config_hash(), 0, 0, 25, rng)), std::nullopt);
+  engine.OnActorSentCount(0, 25, now + std::chrono::seconds(60));
+  EXPECT_GT(TotalCredit(engine.ControlState()), 25);
+  EXPECT_FALSE(engine.Stats().waiting_for_actors);
+}
+
+TEST(LearnerEngineTest, StartsAtOnceWhenNoTrainActorsAreAwaited) {
+  auto engine = MakeEngine(SmallConfig());
+  EXPECT_FALSE(engine->Stats().waiting_for_actors);
+  EXPECT_GT(TotalCredit(engine->ControlState()), 0);
 }
 
 TEST(LearnerEngineTest, NothingRejectedReachesReplay) {
@@ -857,6 +891,9 @@ TEST(LearnerEngineTest, UpdatesUseTheGraphInForceAndTheConfiguredAlgorithm) {
 
 TEST(LearnerEngineTest, RejectsBadOptions) {
   LearnerEngineOptions options;  // no run id
+  EXPECT_EQ(LearnerEngine::Create(SmallConfig(), options).status().code(), StatusCode::kInvalidArgument);
+  options.run_id = kRunId;
+  options.wait_for_train_actors = -1;
   EXPECT_EQ(LearnerEngine::Create(SmallConfig(), options).status().code(), StatusCode::kInvalidArgument);
 }
 
