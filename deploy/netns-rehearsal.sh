@@ -128,7 +128,8 @@ else
 fi
 
 start=$(date +%s.%N)
-ip netns exec "$L" "$learner_bin" "${common[@]}" "${learner_dds[@]}" --run-dir "$work/run" \
+# Both train actors join before training starts (a lossy link can slow one's discovery past a short run).
+ip netns exec "$L" "$learner_bin" "${common[@]}" "${learner_dds[@]}" --run-dir "$work/run" --wait-for-train-actors 2 \
   >"$work/learner.out" 2>"$work/learner.err" &
 learner_pid=$!
 pids+=("$learner_pid")
