@@ -463,7 +463,8 @@ std::string LearnerEngine::StatusJsonLocked() const {
       .Add("epsilon", epsilon_.At(global_episodes_))
       .Add("weights_version", published_version_)
       .Add("operator_paused", operator_paused_)
-      .Add("waiting_for_train_actors", actors_joined_ ? 0 : options_.wait_for_train_actors - int(train_actors_joined_.size()))
+      .Add("waiting_for_train_actors",
+           actors_joined_ ? 0 : options_.wait_for_train_actors - int(train_actors_joined_.size()))
       .Add("final_test_pending", eval_.final_test_pending())
       .Raw("graph", JsonLine().Raw("edges", edges).Raw("team_weights", team_weights).str())
       .Raw("malfunctions", malfunctions)
@@ -556,7 +557,8 @@ void LearnerEngine::OnEvalActorVersion(uint32_t actor_id, uint64_t version,
 }
 
 bool LearnerEngine::TrainingFrozenLocked() const {
-  return !actors_joined_ || operator_paused_ || eval_.final_test_pending() || global_episodes_ >= config_.total_training_episodes();
+  return !actors_joined_ || operator_paused_ || eval_.final_test_pending() ||
+         global_episodes_ >= config_.total_training_episodes();
 }
 
 bool LearnerEngine::DoneLocked() const { return end_test_done_ && eval_.idle(); }
@@ -745,7 +747,8 @@ Control LearnerEngine::ControlState() const {
 
 int64_t LearnerEngine::OnActorSentCount(uint32_t actor_id, uint64_t env_steps_sent,
                                         std::chrono::steady_clock::time_point now) {
-  const int64_t lost = validator_.OnActorSentCount(actor_id, env_steps_sent, now, options_.lost_transitions_grace);
+  const int64_t lost =
+      validator_.OnActorSentCount(actor_id, env_steps_sent, now, options_.lost_transitions_grace);
   std::lock_guard<std::mutex> lock(mu_);
   if (train_actors_joined_.insert(actor_id).second && !actors_joined_ &&
       int(train_actors_joined_.size()) >= options_.wait_for_train_actors) {

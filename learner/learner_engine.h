@@ -97,10 +97,10 @@ struct LearnerEngineOptions {
   // (OnActorSentCount). Longer than a batch's way through DDS on a loaded machine; a batch that comes later
   // still is received all the same (the lost count goes down again).
   std::chrono::milliseconds lost_transitions_grace{5000};
-  // Train actors (distinct ids, heard through OnActorSentCount) that must have joined before any train actor gets
-  // insert credit; 0 = start at once. Across hosts an actor can take seconds to discover the learner, and a short
-  // run would otherwise be over before it joins. Met once, it stays met: an actor that dies later does not freeze
-  // the run. Not kept in checkpoints: a resumed learner waits again.
+  // Train actors (distinct ids, heard through OnActorSentCount) that must have joined before any train actor
+  // gets insert credit; 0 = start at once. Across hosts an actor can take seconds to discover the learner,
+  // and a short run would otherwise be over before it joins. Met once, it stays met: an actor that dies later
+  // does not freeze the run. Not kept in checkpoints: a resumed learner waits again.
   int wait_for_train_actors = 0;
 
   // Empty if valid, else a message naming the field.
@@ -150,10 +150,11 @@ class LearnerEngine {
   // they allow). Returns nullopt if accepted, else the rejection reason (counted and logged).
   std::optional<RejectReason> Ingest(const TransitionBatch& batch);
 
-  // A train actor's heartbeat says it has sent `env_steps_sent` env steps (by its count of the insert credit):
-  // what of them has not arrived options.lost_transitions_grace later is counted lost, so that the credit
-  // survives samples lost at the tail of its stream (learner/actor_ledger.h). Returns the env steps newly
-  // counted lost. The heartbeat also counts its actor as joined (options.wait_for_train_actors). Any thread.
+  // A train actor's heartbeat says it has sent `env_steps_sent` env steps (by its count of the insert
+  // credit): what of them has not arrived options.lost_transitions_grace later is counted lost, so that the
+  // credit survives samples lost at the tail of its stream (learner/actor_ledger.h). Returns the env steps
+  // newly counted lost. The heartbeat also counts its actor as joined (options.wait_for_train_actors).
+  // Any thread.
   int64_t OnActorSentCount(uint32_t actor_id, uint64_t env_steps_sent, std::chrono::steady_clock::time_point now);
 
   // Counts a train episode (train.csv, epsilon, schedule, evaluation) or adds an eval episode to the
@@ -333,7 +334,7 @@ class LearnerEngine {
   CommandLedger commands_;       // operator commands replied to, by id
   bool operator_paused_ = false;  // an operator's pause is in force
   std::set<uint32_t> train_actors_joined_;  // ids heard by heartbeat
-  bool actors_joined_ = true;  // options.wait_for_train_actors met (or 0); set by the constructor
+  bool actors_joined_ = true;    // options.wait_for_train_actors met (or 0); set by the constructor
   int64_t episode_reports_ = 0;  // every OnEpisode call, accepted or not (Control.episode_reports)
   int64_t global_episodes_ = 0;
   int64_t updates_base_ = 0;    // updates before a restore whose replay was not restored

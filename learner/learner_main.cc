@@ -260,9 +260,10 @@ int main(int argc, char** argv) {
                  "not arrived this long after")
       ->check(CLI::Range(100, 3600000))
       ->capture_default_str();
-  app.add_option("--wait-for-train-actors", flags.wait_for_train_actors,
-                 "Give no train actor insert credit until this many have joined (0 = start at once); across hosts, "
-                 "so that a short run is not over before a slow actor finds the learner. Met once, it stays met")
+  app.add_option(
+         "--wait-for-train-actors", flags.wait_for_train_actors,
+         "Give no train actor insert credit until this many have joined (0 = start at once); across hosts, "
+         "so that a short run is not over before a slow actor finds the learner. Met once, it stays met")
       ->check(CLI::Range(0, 1024))
       ->capture_default_str();
   app.add_option("--another-run-check-ms", flags.another_run_check_ms,

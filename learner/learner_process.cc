@@ -299,8 +299,9 @@ void LearnerProcess::LogProgress(const char* what) {
     rejects += reason + " " + std::to_string(count);
   }
   if (!rejects.empty()) rejects += ")";
-  const std::string waiting =
-      stats.waiting_for_actors ? fmt::format(", waiting for train actors ({} joined)", stats.train_actors_joined) : "";
+  const std::string waiting = stats.waiting_for_actors ? fmt::format(", waiting for train actors ({} joined)",
+                                                                     stats.train_actors_joined)
+                                                       : "";
   std::string lost;
   if (stats.env_steps_lost > 0) {
     lost = fmt::format(", lost env steps {} (", stats.env_steps_lost);
@@ -315,8 +316,8 @@ void LearnerProcess::LogProgress(const char* what) {
       "rejected episodes {}, live actors {}{}",
       what, stats.updates, updates_per_s, per, stats.env_steps, steps_per_s, per, stats.replay_size,
       stats.global_episodes, engine_->config().total_training_episodes(), stats.phase, stats.epsilon,
-      stats.weights_version, stats.eval_rounds_done, stats.final_tests_done, stats.rejected_total, rejects, lost,
-      episodes_rejected_.load(), live_actors, waiting);
+      stats.weights_version, stats.eval_rounds_done, stats.final_tests_done, stats.rejected_total, rejects,
+      lost, episodes_rejected_.load(), live_actors, waiting);
   log_updates_ = stats.updates;
   log_env_steps_ = stats.env_steps;
   last_log_ = now;

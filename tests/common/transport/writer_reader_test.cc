@@ -203,9 +203,11 @@ TEST_F(WriterReaderTest, FullTransitionHistoryBlocksWritesAndLosesNothing) {
   uint64_t written = 0;
   TransportStatus status;
   // At most reader + writer history (8) can be accepted before the writer must block; allow slack
-  // for samples Fast DDS has in flight, but the loop is bounded either way.
+  // for samples Fast DDS has in flight, but the loop is bounded either way. Blocked means a whole second
+  // without room: a shorter wait can end on a loaded machine while the acknowledgement that frees a slot of
+  // the writer's history is still on its way, and the next write finds room after all.
   while (written < 64) {
-    status = writer->Write(testing::MakeTransitionBatch(written, 4, 2), milliseconds(100));
+    status = writer->Write(testing::MakeTransitionBatch(written, 4, 2), milliseconds(1000));
     if (!status.ok()) break;
     ++written;
   }
@@ -214,7 +216,10 @@ TEST_F(WriterReaderTest, FullTransitionHistoryBlocksWritesAndLosesNothing) {
   EXPECT_GE(written, 4u);
   EXPECT_LE(written, 12u);
   const Clock::time_point start = Clock::now();
-  EXPECT_TRUE(writer->Write(testing::MakeTransitionBatch(written, 4, 2), milliseconds(150)).IsTimeout());
+  const bool still_blocked =
+      writer->Write(testing::MakeTransitionBatch(written, 4, 2), milliseconds(150)).IsTimeout();
+  EXPECT_TRUE(still_blocked);
+  if (!still_blocked) ++written;  // it went out: the drain below must not write it again
   EXPECT_GE(Clock::now() - start, milliseconds(150));
 
   // Drain while writing the rest: every sequence number exactly once, in order.
