@@ -173,6 +173,21 @@ TEST(ShippedConfigsTest, PaperStrongConfigsAreThePapersWithTheStrongLearner) {
   }
 }
 
+// paper-strong-rqf-c0 is paper-strong-rqf but for the graph after the malfunction: no edge into the broken agent.
+TEST(ShippedConfigsTest, PaperStrongRqfC0IsPaperStrongRqfWithTheBrokenAgentOutOfTheTeamTarget) {
+  config::RunConfig c0 = MustLoad("paper-strong-rqf-c0.textproto");
+  const config::RunConfig rqf = MustLoad("paper-strong-rqf.textproto");
+  ASSERT_EQ(c0.schedule().event_size(), 1);
+  const config::GraphConfig& after = c0.schedule().event(0).graph();
+  EXPECT_EQ(after.edge_size(), 12);
+  for (const config::GraphEdge& e : after.edge()) EXPECT_NE(e.j(), 0) << "an edge into the broken agent";
+  EXPECT_NE(c0.transport().domain_id(), rqf.transport().domain_id());
+  *c0.mutable_schedule()->mutable_event(0)->mutable_graph() = rqf.schedule().event(0).graph();
+  *c0.mutable_run() = rqf.run();
+  *c0.mutable_transport() = rqf.transport();
+  EXPECT_EQ(c0.SerializeAsString(), rqf.SerializeAsString());
+}
+
 // The detection config is stable-rqf whose schedule breaks the leg with no graph event, the detector switching.
 TEST(ShippedConfigsTest, TheDetectConfigIsStableRqfWithTheGraphSwitchLeftToTheDetector) {
   config::RunConfig detect = MustLoad("scaled-rqf-detect.textproto");
