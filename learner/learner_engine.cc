@@ -131,6 +131,31 @@ void LearnerEngine::RefreshUpdateGraphLocked() {
   update_graph_ = algorithm_ == config::LearnerConfig::SUM
                       ? RelationalGraph::Identity(options_.shape.num_agents)
                       : schedule_.graph();
+  applied_rules_.assign(size_t(options_.shape.num_agents), AppliedActionRule{});
+  using MalfunctionedAgent = config::LearnerConfig::MalfunctionedAgent;
+  if (config_.learner().malfunctioned_agent_target() != MalfunctionedAgent::APPLIED) return;
+  // A LOCKED_JOINT agent is held from the first refresh that sees it (kept across refreshes while in force).
+  for (auto it = locked_since_.begin(); it != locked_since_.end();) {
+    auto in_force = schedule_.malfunctions().find(it->first);
+    const bool locked = in_force != schedule_.malfunctions().end() &&
+                        in_force->second.mode() == config::MalfunctionConfig::LOCKED_JOINT;
+    it = locked ? std::next(it) : locked_since_.erase(it);
+  }
+  for (const auto& [agent, malfunction] : schedule_.malfunctions()) {
+    if (agent < 0 || agent >= options_.shape.num_agents) continue;
+    AppliedActionRule& rule = applied_rules_[size_t(agent)];
+    if (malfunction.mode() == config::MalfunctionConfig::ZERO_ACTION) {
+      rule = {.on = true, .zero_recorded_action = true, .from_index = 0};
+    } else if (malfunction.mode() == config::MalfunctionConfig::LOCKED_JOINT) {
+      const int64_t since = locked_since_.try_emplace(agent, replay_.inserted()).first->second;
+      rule = {.on = true, .zero_recorded_action = false, .from_index = since};
+    }
+  }
+  // A detected agent's mode is not known: its zeroed transitions are the ones the data show.
+  for (int agent : detected_agents_) {
+    AppliedActionRule& rule = applied_rules_[size_t(agent)];
+    if (!rule.on) rule = {.on = true, .zero_recorded_action = true, .from_index = 0};
+  }
 }
 
 void LearnerEngine::ReportMetricsError(const Status& status) const {
@@ -292,6 +317,8 @@ void LearnerEngine::ApplyDetectionLocked(const MalfunctionWatch::GraphSwitch& gr
   RefreshUpdateGraphLocked();
   ++detections_;
   last_detected_agent_ = d.agent;
+  if (d.agent >= 0 && d.agent < options_.shape.num_agents) detected_agents_.insert(d.agent);
+  RefreshUpdateGraphLocked();
   if (metrics_) ReportMetricsError(metrics_->AppendDetection(row));
 }
 
@@ -381,7 +408,11 @@ std::string LearnerEngine::ApplyRequestLocked(const OperatorRequest& request) {
     case OperatorRequest::Kind::kRepair:
       schedule_.ChangeMalfunction(request.malfunction);
       // A repaired leg may break again, and the detector may name it again.
-      if (request.kind == OperatorRequest::Kind::kRepair && watch_) watch_->Readmit(request.malfunction.agent());
+      if (request.kind == OperatorRequest::Kind::kRepair) {
+        if (watch_) watch_->Readmit(request.malfunction.agent());
+        detected_agents_.erase(request.malfunction.agent());
+      }
+      RefreshUpdateGraphLocked();
       ActivateEvalLocked();
       return request.Describe() + fmt::format(" (phase {} begins; actors apply it from their next episode)",
                                               schedule_.phase());
@@ -565,11 +596,13 @@ bool LearnerEngine::DoneLocked() const { return end_test_done_ && eval_.idle(); 
 
 void LearnerEngine::RunOneUpdateLocked() {
   RelationalGraph graph = RelationalGraph::Identity(options_.shape.num_agents);
+  std::vector<AppliedActionRule> applied;
   {
     std::lock_guard<std::mutex> lock(mu_);
     graph = update_graph_;
+    applied = applied_rules_;
   }
-  UpdateDiagnostics diagnostics = team_learner_.Update(replay_, graph);
+  UpdateDiagnostics diagnostics = team_learner_.Update(replay_, graph, applied);
   limiter_.OnUpdated();
   if (!std::isfinite(diagnostics.loss)) {
     spdlog::error("learner: update {} gave a non-finite loss", limiter_.updates());
@@ -583,7 +616,8 @@ void LearnerEngine::RunOneUpdateLocked() {
   for (auto [sum, value] : {std::pair{&window_.agent_q, &diagnostics.agent_mean_q},
                              std::pair{&window_.agent_target_max, &diagnostics.agent_mean_target_max},
                              std::pair{&window_.agent_greedy_square, &diagnostics.agent_greedy_square},
-                             std::pair{&window_.agent_greedy_saturation, &diagnostics.agent_greedy_saturation}}) {
+                             std::pair{&window_.agent_greedy_saturation, &diagnostics.agent_greedy_saturation},
+                             std::pair{&window_.agent_applied, &diagnostics.agent_applied_fraction}}) {
     sum->resize(value->size(), 0.0);
     for (size_t j = 0; j < value->size(); ++j) (*sum)[j] += (*value)[j];
   }
@@ -605,6 +639,7 @@ void LearnerEngine::RunOneUpdateLocked() {
     for (double m : window_.agent_target_max) row.agent_mean_target_max.push_back(m / n);
     for (double a2 : window_.agent_greedy_square) row.agent_greedy_square.push_back(a2 / n);
     for (double f : window_.agent_greedy_saturation) row.agent_greedy_saturation.push_back(f / n);
+    for (double f : window_.agent_applied) row.agent_applied_fraction.push_back(f / n);
     row.team_weights = graph.team_weights();
     if (algorithm_ == config::LearnerConfig::IQF) row.team_weights.assign(options_.shape.num_agents, 1.0);
     row.updates_per_second = seconds > 0 ? n / seconds : 0;
@@ -916,6 +951,8 @@ Status LearnerEngine::FillCheckpoint(checkpoint::Checkpoint* checkpoint, learner
     sidecar.set_limiter_inserted(limiter_.inserted());
     sidecar.set_limiter_updates(limiter_.updates());
     for (const auto& [version, episodes] : version_episodes_) (*sidecar.mutable_version_episodes())[version] = episodes;
+    for (const auto& [agent, since] : locked_since_) (*sidecar.mutable_locked_since())[agent] = since;
+    for (int agent : detected_agents_) sidecar.add_detected_agents(agent);
     if (metrics_) RQF_RETURN_IF_ERROR(metrics_->Flush());
   }
   team_learner_.Encode(&ckpt);
@@ -1084,6 +1121,13 @@ Status LearnerEngine::Restore(const std::filesystem::path& checkpoint_file) {
       end_test_queued_ = true;
       end_test_done_ = true;
     }
+  }
+  // A replay that refills from empty holds only transitions from after a lock already in force.
+  locked_since_.clear();
+  for (const auto& [agent, since] : sidecar.locked_since()) locked_since_[agent] = with_replay ? since : 0;
+  detected_agents_.clear();
+  for (int agent : sidecar.detected_agents()) {
+    if (agent >= 0 && agent < options_.shape.num_agents) detected_agents_.insert(agent);
   }
   RefreshUpdateGraphLocked();
   window_ = Window{};

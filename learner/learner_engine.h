@@ -286,6 +286,9 @@ class LearnerEngine {
   int64_t TotalUpdatesLocked() const { return updates_base_ + limiter_.updates(); }
   bool TrainingFrozenLocked() const;
   bool DoneLocked() const;
+  // REQUIRES: mu_ held. What the updates take from the schedule: the graph (update_graph_) and, with
+  // learner.malfunctioned_agent_target APPLIED, which agents' transitions bootstrap at the applied action
+  // (applied_rules_).
   void RefreshUpdateGraphLocked();
   // REQUIRES: mu_ held. Applies a detection's graph and records it.
   void ApplyDetectionLocked(const MalfunctionWatch::GraphSwitch& graph_switch);
@@ -327,6 +330,11 @@ class LearnerEngine {
   std::unique_ptr<MalfunctionWatch> watch_;  // with `detection` enabled; thread-safe itself
   int64_t detections_ = 0;                   // graph switches the watch caused (StatusJson)
   int last_detected_agent_ = -1;
+  std::set<int> detected_agents_;  // named by the detector and not repaired since (APPLIED holds them broken)
+  // learner.malfunctioned_agent_target APPLIED: per LOCKED_JOINT agent in force, the replay's all-time insert
+  // count when the learner began to hold it (its transitions from then on bootstrap at the applied action).
+  std::map<int, int64_t> locked_since_;
+  std::vector<AppliedActionRule> applied_rules_;  // per agent (all off with MAX); guarded by mu_
   // Per agent, the mean square of its recorded actions over about the last kRecentActionSpan accepted transitions
   // (an exponentially weighted average; StatusJson gives its root): a leg whose actor records zeros shows 0.
   static constexpr double kRecentActionSpan = 1000;
@@ -370,7 +378,8 @@ class LearnerEngine {
     int64_t updates = 0;
     double loss = 0, mean_q = 0, mean_abs_td = 0, gradient_norm = 0;
     // Per agent; empty until the first update.
-    std::vector<double> agent_q, agent_target_max, agent_greedy_square, agent_greedy_saturation;
+    std::vector<double> agent_q, agent_target_max, agent_greedy_square, agent_greedy_saturation,
+        agent_applied;
     double policy_lag = 0;
     int64_t lag_batches = 0;
     std::chrono::steady_clock::time_point start = std::chrono::steady_clock::now();

@@ -34,6 +34,7 @@ std::vector<std::string> LearnerColumns(int num_agents, const std::vector<std::s
   for (int j = 0; j < num_agents; ++j) columns.push_back("target_max_" + std::to_string(j));
   for (int j = 0; j < num_agents; ++j) columns.push_back("greedy_a2_" + std::to_string(j));
   for (int j = 0; j < num_agents; ++j) columns.push_back("greedy_sat_" + std::to_string(j));
+  for (int j = 0; j < num_agents; ++j) columns.push_back("applied_" + std::to_string(j));
   for (const char* c : {"updates_per_s", "policy_lag", "weights_version", "rejected_total"})
     columns.push_back(c);
   for (const std::string& reason : reasons) columns.push_back("rejected_" + reason);
@@ -112,7 +113,8 @@ Status LearnerMetrics::AppendLearner(const LearnerRow& row) {
   // One field per agent whatever the row holds: a row without per-agent values gets empty fields.
   const size_t agents = row.team_weights.size();
   for (const std::vector<double>* per_agent : {&row.agent_mean_q, &row.agent_mean_target_max,
-                                                &row.agent_greedy_square, &row.agent_greedy_saturation}) {
+                                                &row.agent_greedy_square, &row.agent_greedy_saturation,
+                                                &row.agent_applied_fraction}) {
     for (size_t j = 0; j < agents; ++j) fields.push_back(j < per_agent->size() ? CsvNumber((*per_agent)[j]) : "");
   }
   fields.push_back(CsvNumber(row.updates_per_second));

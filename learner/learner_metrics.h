@@ -54,6 +54,9 @@ struct LearnerRow {
   // fraction of components with |a'*| >= 0.9 (0.1 if uniform). For a broken leg under zero_action every
   // replayed action is 0, so its a'* is wherever an unconstrained quadratic happens to peak.
   std::vector<double> agent_greedy_square, agent_greedy_saturation;
+  // Per agent j, the fraction of sampled transitions bootstrapped at the applied action (applied_j;
+  // learner.malfunctioned_agent_target APPLIED), in which target_max_j is that value, not the max.
+  std::vector<double> agent_applied_fraction;
   double updates_per_second = 0;     // wall clock, since the previous row
   double policy_lag = 0;             // mean over accepted batches since the previous row, in versions
   uint64_t weights_version = 0;

@@ -1,5 +1,6 @@
 #include "learner/replay_buffer.h"
 
+#include <algorithm>
 #include <cstdlib>
 
 #include <spdlog/spdlog.h>
@@ -73,7 +74,8 @@ constexpr int kPrefetchAhead = 8;
 
 }  // namespace
 
-void ReplayBuffer::Sample(int batch_size, Rng& rng, JointBatch<float>* batch, const NStepReturns& returns) const {
+void ReplayBuffer::Sample(int batch_size, Rng& rng, JointBatch<float>* batch, const NStepReturns& returns,
+                          std::span<const AppliedActionRule> applied) const {
   std::lock_guard<std::mutex> lock(mu_);
   const int64_t n = std::min(inserted_, capacity_);
   if (n == 0) {
@@ -88,6 +90,11 @@ void ReplayBuffer::Sample(int batch_size, Rng& rng, JointBatch<float>* batch, co
     batch->bootstrap_discounts.resize(batch_size);
   } else {
     batch->bootstrap_discounts.resize(0);
+  }
+  if (!applied.empty() && int(applied.size()) != shape_.num_agents) {
+    spdlog::critical("ReplayBuffer::Sample: {} applied-action rules for {} agents", applied.size(),
+                     shape_.num_agents);
+    std::abort();
   }
   sample_first_.resize(size_t(batch_size));
   sample_last_.resize(size_t(batch_size));
@@ -128,6 +135,36 @@ void ReplayBuffer::Sample(int batch_size, Rng& rng, JointBatch<float>* batch, co
       batch->observations[size_t(j)].col(b) = observations.col(sample_first_[size_t(b)]);
       batch->actions[size_t(j)].col(b) = actions.col(sample_first_[size_t(b)]);
       batch->next_observations[size_t(j)].col(b) = next_observations.col(sample_last_[size_t(b)]);
+    }
+  }
+  MarkAppliedActionsLocked(applied, batch);
+}
+
+void ReplayBuffer::MarkAppliedActionsLocked(std::span<const AppliedActionRule> applied,
+                                            JointBatch<float>* batch) const {
+  auto& marks = batch->applied_action_bootstrap;
+  const bool any =
+      std::any_of(applied.begin(), applied.end(), [](const AppliedActionRule& rule) { return rule.on; });
+  if (!any) {
+    marks.clear();
+    return;
+  }
+  const int batch_size = batch->batch_size();
+  marks.resize(size_t(shape_.num_agents));
+  for (int j = 0; j < shape_.num_agents; ++j) {
+    const AppliedActionRule& rule = applied[size_t(j)];
+    if (!rule.on) {
+      marks[size_t(j)].resize(0);
+      continue;
+    }
+    marks[size_t(j)].resize(batch_size);
+    for (int b = 0; b < batch_size; ++b) {
+      const int64_t slot = sample_first_[size_t(b)];
+      // The all-time index held by `slot`: the newest one that maps to it.
+      const int64_t index = inserted_ - 1 - ((inserted_ - 1 - slot) % capacity_);
+      bool marked = index >= rule.from_index;
+      if (marked && rule.zero_recorded_action) marked = (actions_[size_t(j)].col(slot).array() == 0.0f).all();
+      marks[size_t(j)][b] = marked ? 1.0f : 0.0f;
     }
   }
 }

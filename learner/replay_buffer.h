@@ -18,6 +18,7 @@
 
 #include <cstdint>
 #include <mutex>
+#include <span>
 #include <vector>
 
 #include "common/eigen_types.h"
@@ -30,6 +31,18 @@ namespace rqf {
 struct NStepReturns {
   int n = 1;           // >= 1
   double gamma = 0.99;  // the discount inside the return and of its bootstrap value (gamma^m)
+};
+
+// Which replayed transitions of one agent take the value of the applied action at s' instead of the max
+// (JointBatch::applied_action_bootstrap; learner.malfunctioned_agent_target APPLIED). A transition is marked
+// when the rule is on, its all-time index is at least from_index and, with zero_recorded_action, its recorded
+// action for the agent is the zero action (what the actor records under ZERO_ACTION). For an m-step return
+// the transition's first step decides: a malfunction changes only between episodes, so its bootstrap state
+// s_{t+m} is in the same mode.
+struct AppliedActionRule {
+  bool on = false;
+  bool zero_recorded_action = false;
+  int64_t from_index = 0;
 };
 
 struct ReplayShape {
@@ -64,8 +77,11 @@ class ReplayBuffer {
   // next observations are gathered from them. The gather is where a large replay costs (each transition ~31
   // random cache lines, a miss each once the storage is far larger than the caches), so it asks for the lines a
   // few slots ahead (docs/BENCHMARKS.md, rqf-bench-replay: half the time of a gather without).
-  // REQUIRES: size() > 0.
-  void Sample(int batch_size, Rng& rng, JointBatch<float>* batch, const NStepReturns& returns = {}) const;
+  // `applied`: empty, or one rule per agent; the agents whose rule is on get their marks in
+  // batch->applied_action_bootstrap (the others an empty vector; all empty when no rule is on).
+  // REQUIRES: size() > 0; applied.size() is 0 or num_agents (dies otherwise).
+  void Sample(int batch_size, Rng& rng, JointBatch<float>* batch, const NStepReturns& returns = {},
+              std::span<const AppliedActionRule> applied = {}) const;
 
   int64_t capacity() const { return capacity_; }
   int64_t size() const;
@@ -91,6 +107,8 @@ class ReplayBuffer {
   // Sample's scratch: the batch's first and last slot of each return (batch_size each).  guarded by mu_
   mutable std::vector<int64_t> sample_first_, sample_last_;
 
+  // batch->applied_action_bootstrap from the rules, for the slots in sample_first_. REQUIRES: mu_ held.
+  void MarkAppliedActionsLocked(std::span<const AppliedActionRule> applied, JointBatch<float>* batch) const;
   // Whether all-time index `index` is still stored. REQUIRES: mu_ held.
   bool StoredLocked(int64_t index) const { return index >= 0 && index < inserted_ && index >= inserted_ - capacity_; }
 };

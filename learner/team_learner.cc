@@ -105,8 +105,9 @@ void TeamLearner::Observe(const MatrixRef<float>& observations) {
   observed_->Observe(observations);
 }
 
-UpdateDiagnostics TeamLearner::Update(const ReplayBuffer& replay, const RelationalGraph& graph) {
-  replay.Sample(batch_size_, sample_rng_, &batch_, returns_);
+UpdateDiagnostics TeamLearner::Update(const ReplayBuffer& replay, const RelationalGraph& graph,
+                                      std::span<const AppliedActionRule> applied) {
+  replay.Sample(batch_size_, sample_rng_, &batch_, returns_, applied);
   if (normalizer_) {
     {
       std::lock_guard<std::mutex> lock(observed_mu_);

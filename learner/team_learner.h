@@ -22,6 +22,7 @@
 #include <map>
 #include <mutex>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -52,9 +53,11 @@ class TeamLearner {
   // those the next update merges into the statistics. Without normalisation: nothing. Any thread.
   void Observe(const MatrixRef<float>& observations);
 
-  // One update (above) with the team weights of `graph` (RQF and SUM; IQF ignores it). REQUIRES: `replay`
-  // holds at least one step.
-  UpdateDiagnostics Update(const ReplayBuffer& replay, const RelationalGraph& graph);
+  // One update (above) with the team weights of `graph` (RQF and SUM; IQF ignores it) and, per agent, which
+  // sampled transitions bootstrap at the applied action (`applied`: empty, or one rule per agent;
+  // learner.malfunctioned_agent_target APPLIED). REQUIRES: `replay` holds at least one step.
+  UpdateDiagnostics Update(const ReplayBuffer& replay, const RelationalGraph& graph,
+                           std::span<const AppliedActionRule> applied = {});
 
   // Appends each agent's prediction network, as the actors run it (raw observations), to `params`.
   void FillWeights(Params* params) const;

@@ -120,6 +120,16 @@ void TdUpdater<Scalar>::CheckShapes(UpdateRule rule, const std::vector<AgentNetw
                      batch.num_agents(), b, team_weights.size());
     std::abort();
   }
+  const auto& applied = batch.applied_action_bootstrap;
+  bool applied_ok = applied.empty() || int(applied.size()) == n;
+  for (const Vector<Scalar>& marks : applied) {
+    applied_ok = applied_ok && (marks.size() == 0 || marks.size() == b);
+  }
+  if (!applied_ok) {
+    spdlog::critical("TdUpdater: applied_action_bootstrap for {} agents does not fit {} agents x {} samples",
+                     applied.size(), n, b);
+    std::abort();
+  }
 }
 
 template <typename Scalar>
@@ -155,6 +165,20 @@ void TdUpdater<Scalar>::Bootstrap(UpdateRule rule, const std::vector<AgentNetwor
         maximizer.TopMean(w.target.output(), options_.TopCount(), agent_rng, &w.target_max, &w.target_argmax);
         break;
     }
+    w.applied_fraction = 0;
+    if (j < int(batch.applied_action_bootstrap.size()) && batch.applied_action_bootstrap[j].size() > 0) {
+      // The applied action's value c^target(s') . phi(0) in the samples that mark it.
+      const Vector<Scalar>& applied = batch.applied_action_bootstrap[j];
+      agent.target.basis().Evaluate(Matrix<Scalar>::Zero(agent.target.basis().action_dim(), 1), &w.phi_zero);
+      const Vector<Scalar> at_zero = (w.phi_zero.transpose() * w.target.output()).transpose();  // (B)
+      int marked = 0;
+      for (int b = 0; b < int(applied.size()); ++b) {
+        if (applied[b] == Scalar(0)) continue;
+        w.target_max[b] = at_zero[b];
+        ++marked;
+      }
+      w.applied_fraction = double(marked) / double(applied.size());
+    }
     agent.prediction.Values(batch.observations[j], batch.actions[j], &w.prediction, &w.phi, &w.q);
   });
 }
@@ -171,6 +195,7 @@ UpdateDiagnostics TdUpdater<Scalar>::LossAndGradients(UpdateRule rule, const std
   UpdateDiagnostics diag;
   diag.agent_mean_q.resize(n);
   diag.agent_mean_target_max.resize(n);
+  diag.agent_applied_fraction.resize(n);
   diag.agent_greedy_square.resize(n);
   diag.agent_greedy_saturation.resize(n);
   diag.agent_gradient_norm.resize(n);
@@ -187,6 +212,7 @@ UpdateDiagnostics TdUpdater<Scalar>::LossAndGradients(UpdateRule rule, const std
   for (int j = 0; j < n; ++j) {
     diag.agent_mean_q[j] = double(agents[j].q.mean());
     diag.agent_mean_target_max[j] = double(agents[j].target_max.mean());
+    diag.agent_applied_fraction[j] = agents[j].applied_fraction;
     const Matrix<Scalar>& greedy = agents[j].target_argmax;
     diag.agent_greedy_square[j] = double(greedy.squaredNorm()) / double(greedy.size());
     diag.agent_greedy_saturation[j] =

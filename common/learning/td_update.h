@@ -18,6 +18,10 @@
 //
 // Stabilisers (UpdateOptions; none is in the paper, every default is the paper's rule), for every rule alike:
 //   loss       (y - Q)^2 or Huber (common/learning/td_loss.h) on the team's TD error (RQF, sum) or each agent's (IQF);
+//   applied action  where a batch marks a sample of agent j as one whose action no longer reaches the ant
+//              (JointBatch::applied_action_bootstrap), V_j(s'_j) = Q_j^target(s'_j, 0) in that sample,
+//              whatever the target below: the motors of a zeroed or locked leg receive 0, and a max over
+//              actions that change nothing is a max over extrapolation;
 //   target     the bootstrap value V_j(s'_j) that replaces max_a' Q_j^target(s'_j, a') above:
 //              kMax, kDouble (a'* = argmax of the prediction network at s'_j, valued by the target network),
 //              kTopFractionMean (the mean of the best top_fraction of the random search's sampled values),
@@ -83,6 +87,11 @@ struct JointBatch {
   // (B) the discount of each sample's bootstrap value: gamma^m for an m-step return. Empty: gamma for
   // every sample (one-step transitions).
   Vector<Scalar> bootstrap_discounts;
+  // Per agent, empty or (B): 1 where the agent's action no longer reaches the ant at s' (a malfunction that
+  // zeroes or locks it, learner.malfunctioned_agent_target APPLIED), so that its bootstrap value is
+  // Q_j^target(s'_j, 0), the value of the action the ant applies, instead of the target's max; else 0.
+  // Empty (or an empty vector for an agent): every sample takes the target's max.
+  std::vector<Vector<Scalar>> applied_action_bootstrap;
 
   int num_agents() const { return static_cast<int>(observations.size()); }
   int batch_size() const { return static_cast<int>(rewards.size()); }
@@ -129,10 +138,14 @@ struct UpdateDiagnostics {
   double twin_loss = 0;           // kTwinMin: the twin networks' loss (`loss` is the first team's)
   std::vector<double> agent_mean_q;           // per agent
   std::vector<double> agent_mean_target_max;  // per agent: mean of the bootstrap value V_j(s'_j)
-                                              // (max_a' Q_j^target(s'_j, a') with the paper's target)
+                                              // (max_a' Q_j^target(s'_j, a') with the paper's target; at the
+                                              // applied action in the samples that mark it)
+  std::vector<double> agent_applied_fraction;  // per agent: the fraction of samples bootstrapped at the
+                                               // applied action (0 without applied_action_bootstrap)
   // Per agent, statistics of the maximising action a'* = argmax_a' Q_j^target(s'_j, a') (agent j's greedy
   // action by its target network at the replayed next states; by its prediction network with kDouble),
-  // over batch and action dimensions:
+  // over batch and action dimensions (the max's argmax in every sample, also where the applied action's value
+  // is used instead, so that they show where the max would go):
   // the mean of a'*^2 (1/3 for actions uniform in the box, 1 with every component at a bound) and the
   // fraction of components with |a'*| >= kSaturatedAction (0.1 for uniform actions).
   std::vector<double> agent_greedy_square;
@@ -193,6 +206,8 @@ class TdUpdater {
     MlpWorkspace<Scalar> next_prediction;  // kDouble: the prediction network at s'
     Vector<Scalar> double_max;             // kDouble: (B) the prediction's max, not used further
     Matrix<Scalar> phi_argmax;             // kDouble: (K x B) phi(a'*)
+    Matrix<Scalar> phi_zero;               // (K x 1) phi(0): the value of the applied action
+    double applied_fraction = 0;           // the fraction of samples bootstrapped at the applied action
     Vector<Scalar> d_q;             // (B) dLoss/dQ_j
     Matrix<Scalar> d_coefficients;  // (K x B)
     Vector<Scalar> gradient;        // (num_parameters)

@@ -11,6 +11,8 @@ rqf_add_test(NAME action_maximizer_test SOURCES learning/action_maximizer_test.c
 rqf_add_test(NAME relational_graph_test SOURCES learning/relational_graph_test.cc LIBS rqf_core LABELS unit)
 rqf_add_test(NAME td_update_test SOURCES learning/td_update_test.cc LIBS rqf_core LABELS unit)
 rqf_add_test(NAME td_stabilisers_test SOURCES learning/td_stabilisers_test.cc LIBS rqf_core LABELS unit)
+rqf_add_test(NAME applied_action_bootstrap_test SOURCES learning/applied_action_bootstrap_test.cc LIBS rqf_core
+             LABELS unit)
 rqf_add_test(NAME learning_sanity_test SOURCES learning/learning_sanity_test.cc LIBS rqf_core LABELS unit TIMEOUT 600)
 rqf_add_test(NAME thread_pool_test SOURCES thread_pool_test.cc LIBS rqf_core LABELS unit)
 rqf_add_test(NAME blas_threads_test SOURCES blas_threads_test.cc LIBS rqf_core LABELS unit)

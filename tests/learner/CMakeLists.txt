@@ -1,5 +1,6 @@
 rqf_add_test(NAME replay_buffer_test SOURCES replay_buffer_test.cc LIBS rqf_learner_core LABELS unit)
 rqf_add_test(NAME n_step_returns_test SOURCES n_step_returns_test.cc LIBS rqf_learner_core LABELS unit)
+rqf_add_test(NAME applied_action_marks_test SOURCES applied_action_marks_test.cc LIBS rqf_learner_core LABELS unit)
 rqf_add_test(NAME rate_limiter_test SOURCES rate_limiter_test.cc LIBS rqf_learner_core LABELS unit)
 rqf_add_test(NAME sample_validator_test SOURCES sample_validator_test.cc LIBS rqf_learner_engine LABELS unit TIMEOUT 60)
 rqf_add_test(NAME actor_ledger_test SOURCES actor_ledger_test.cc LIBS rqf_learner_engine LABELS unit TIMEOUT 60)
@@ -7,6 +8,8 @@ rqf_add_test(NAME lost_transitions_credit_test SOURCES lost_transitions_credit_t
 rqf_add_test(NAME epsilon_schedule_test SOURCES epsilon_schedule_test.cc LIBS rqf_learner_engine LABELS unit TIMEOUT 60)
 rqf_add_test(NAME malfunction_detector_test SOURCES malfunction_detector_test.cc LIBS rqf_learner_engine LABELS unit TIMEOUT 120)
 rqf_add_test(NAME learner_detection_test SOURCES learner_detection_test.cc LIBS rqf_learner_engine LABELS unit TIMEOUT 120)
+rqf_add_test(NAME learner_applied_target_test SOURCES learner_applied_target_test.cc LIBS rqf_learner_engine LABELS unit
+             TIMEOUT 120)
 rqf_add_test(NAME experiment_schedule_test SOURCES experiment_schedule_test.cc LIBS rqf_learner_engine LABELS unit
              TIMEOUT 60)
 rqf_add_test(NAME evaluation_rounds_test SOURCES evaluation_rounds_test.cc LIBS rqf_learner_engine LABELS unit

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <random>
 #include <sstream>
 
@@ -21,7 +22,7 @@ constexpr int kSteps = 20;                // env steps per constructed episode
 constexpr int64_t kBreakAt = 200;         // the schedule's malfunction of agent 2
 constexpr int64_t kEpisodes = 420;
 
-std::string DetectionConfig(bool malfunction) {
+std::string DetectionConfig(bool malfunction, const std::string& extra = "") {
   std::string text = R"pb(
     total_training_episodes: 420
     evaluation { every_episodes: 100000 }
@@ -35,6 +36,7 @@ std::string DetectionConfig(bool malfunction) {
       identify_within_episodes: 100
     }
   )pb";
+  text += extra;
   if (malfunction) {
     text += "schedule { event { at_episode: 200 malfunction { agent: 2 mode: LOCKED_JOINT } } }";
   }
@@ -43,8 +45,9 @@ std::string DetectionConfig(bool malfunction) {
 
 // One episode of actor 0: joints that respond to their actions (v' = 0.8 v + 0.5 a + noise), agent 2's held
 // still from kBreakAt on when `broken`; the velocities sit where the Ant's observation has them.
+// With `zeroed`, agent 2's recorded actions are zeros once broken, as the actor records them under ZERO_ACTION.
 TransitionBatch Episode(uint64_t config_hash, uint64_t sequence, bool broken, std::mt19937_64& rng,
-                        std::vector<std::array<float, 2>>& velocity) {
+                        std::vector<std::array<float, 2>>& velocity, bool zeroed = false) {
   Rng fill(sequence + 1);
   TransitionBatch batch = testing::MakeBatch(config_hash, 0, sequence, kSteps, fill);
   std::normal_distribution<double> noise(0.0, 0.05);
@@ -58,7 +61,7 @@ TransitionBatch Episode(uint64_t config_hash, uint64_t sequence, bool broken, st
         const size_t obs = size_t((t * 4 + j) * 42 + 2 + k);  // obs_index::kHipVelocity + k
         batch.obs()[obs] = v;
         batch.next_obs()[obs] = next;
-        batch.actions()[size_t((t * 4 + j) * 2 + k)] = float(a);
+        batch.actions()[size_t((t * 4 + j) * 2 + k)] = broken && j == 2 && zeroed ? 0.0f : float(a);
         velocity[j][k] = next;
       }
     }
@@ -71,11 +74,13 @@ struct Fed {
   std::filesystem::path run_dir;
 };
 
-Fed FeedRun(bool malfunction, const std::string& name) {
+// `malfunction`: agent 2 breaks at kBreakAt in the data, and (`scheduled`) in the config's schedule too.
+Fed FeedRun(bool malfunction, const std::string& name, bool scheduled = true, bool zeroed = false,
+            const std::string& extra = "") {
   Fed fed;
   fed.run_dir = std::filesystem::temp_directory_path() / ("rqf-detection-" + name);
   std::filesystem::remove_all(fed.run_dir);
-  const config::RunConfig config = testing::SmallConfig(DetectionConfig(malfunction));
+  const config::RunConfig config = testing::SmallConfig(DetectionConfig(malfunction && scheduled, extra));
   LearnerEngineOptions options;
   options.run_id = testing::kRunId;
   options.run_dir = fed.run_dir;
@@ -87,7 +92,8 @@ Fed FeedRun(bool malfunction, const std::string& name) {
   std::vector<std::array<float, 2>> velocity(4, {0.0f, 0.0f});
   for (int64_t e = 0; e < kEpisodes; ++e) {
     const bool broken = malfunction && e >= kBreakAt;
-    EXPECT_FALSE(fed.engine->Ingest(Episode(fed.engine->config_hash(), uint64_t(e), broken, rng, velocity)));
+    EXPECT_FALSE(
+        fed.engine->Ingest(Episode(fed.engine->config_hash(), uint64_t(e), broken, rng, velocity, zeroed)));
     const double team_return = -100 + noise(rng) - (broken ? 60 : 0);
     EXPECT_TRUE(fed.engine->OnEpisode(testing::MakeTrainReport(0, float(team_return))));
   }
@@ -137,6 +143,52 @@ TEST(LearnerDetectionTest, ABrokenLegIsNamedItsGraphAppliedAndTheDetectionWritte
   const std::vector<std::string> learner = Lines(fed.run_dir / "learner.csv");
   ASSERT_GE(learner.size(), 3u);
   EXPECT_NE(learner.back().find(",0.4,"), std::string::npos) << learner.back();
+  std::filesystem::remove_all(fed.run_dir);
+}
+
+// learner.csv as columns by name.
+std::map<std::string, std::vector<std::string>> Columns(const std::filesystem::path& path) {
+  const std::vector<std::string> lines = Lines(path);
+  std::vector<std::string> names;
+  std::map<std::string, std::vector<std::string>> columns;
+  for (size_t i = 0; i < lines.size(); ++i) {
+    std::stringstream row(lines[i]);
+    size_t c = 0;
+    for (std::string f; std::getline(row, f, ','); ++c) {
+      if (i == 0) {
+        names.push_back(f);
+      } else if (c < names.size()) {
+        columns[names[c]].push_back(f);
+      }
+    }
+  }
+  return columns;
+}
+
+TEST(LearnerDetectionTest, WithAppliedTargetsTheDetectedAgentsZeroedTransitionsBootstrapAtTheAppliedAction) {
+  // No malfunction in the schedule: only the detector tells the learner that agent 2 broke.
+  Fed fed = FeedRun(/*malfunction=*/true, "applied", /*scheduled=*/false, /*zeroed=*/true,
+                    "learner { malfunctioned_agent_target: APPLIED }");
+  const std::vector<std::string> detections = Lines(fed.run_dir / "detections.csv");
+  ASSERT_EQ(detections.size(), 2u) << "a header and one detection";
+  EXPECT_EQ(detections[1].substr(detections[1].find(',', detections[1].find(',') + 1) + 1, 2), "2,");
+  auto columns = Columns(fed.run_dir / "learner.csv");
+  const std::vector<std::string>& c2 = columns.at("c_2");
+  const std::vector<std::string>& applied = columns.at("applied_2");
+  ASSERT_EQ(applied.size(), c2.size());
+  bool seen_after = false;
+  for (size_t i = 0; i < applied.size(); ++i) {
+    if (c2[i] == "4") {
+      EXPECT_EQ(applied[i], "0") << "row " << i << ": before the detection every agent takes the max";
+    } else {
+      seen_after = true;
+    }
+    EXPECT_EQ(columns.at("applied_0")[i], "0") << "row " << i;
+  }
+  ASSERT_TRUE(seen_after);
+  // The last row's window (updates 700-800, env steps 7,100-8,100) samples a replay of 4,000 steps whose share
+  // from after the break (episode 200 = step 4,000) rises from 0.78 to 1: its mean is about 0.9.
+  EXPECT_GT(std::stod(applied.back()), 0.8);
   std::filesystem::remove_all(fed.run_dir);
 }
 

@@ -542,7 +542,8 @@ TEST(LearnerEngineTest, WritesTrainAndLearnerCsvsWithHeadersAndOneRowPerEpisodeO
   EXPECT_EQ(
       learner[0].rfind("updates,env_steps,replay_size,loss,mean_q,mean_abs_td,grad_norm,c_0,c_1,c_2,c_3,q_0,q_1,q_2,"
                        "q_3,target_max_0,target_max_1,target_max_2,target_max_3,greedy_a2_0,greedy_a2_1,greedy_a2_2,"
-                       "greedy_a2_3,greedy_sat_0,greedy_sat_1,greedy_sat_2,greedy_sat_3,updates_per_s,",
+                       "greedy_a2_3,greedy_sat_0,greedy_sat_1,greedy_sat_2,greedy_sat_3,applied_0,applied_1,applied_2,"
+                       "applied_3,updates_per_s,",
                        0),
       0u);
   EXPECT_NE(learner[0].find("rejected_foreign_run"), std::string::npos);

@@ -1,0 +1,146 @@
+// learner.malfunctioned_agent_target APPLIED in the learner: once the schedule breaks an agent in a mode
+// whose action no longer reaches the ant, its transitions from after the malfunction bootstrap at the applied
+// action (learner.csv's applied_j, the fraction of sampled transitions), for RQF, IQF and SUM alike; its
+// transitions from before keep the max, the healthy agents always do, and MAX (the paper's rule) never
+// changes the target.
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <unistd.h>
+
+#include <gtest/gtest.h>
+
+#include "learner/learner_engine.h"
+#include "tests/learner/learner_test_util.h"
+
+namespace rqf {
+namespace {
+
+constexpr int kBroken = 3;
+constexpr int kBreakAt = 4;  // episodes
+
+std::string Schedule(const std::string& mode) {
+  return "schedule { event { at_episode: 4 malfunction { agent: 3 mode: " + mode +
+         " } graph { preset: PAPER_AFTER agent: 3 } } }";
+}
+
+// Batches of 25 env steps from two actors, an episode report after every 100 steps of an actor; from the
+// kBreakAt-th episode on, agent kBroken's recorded actions are zeros when `zeroed` (what the actor records
+// under ZERO_ACTION).
+void FeedRun(LearnerEngine& engine, int num_batches, bool zeroed) {
+  Rng rng(10);
+  uint64_t sequence[2] = {0, 0};
+  int episodes = 0;
+  for (int b = 0; b < num_batches; ++b) {
+    const uint32_t actor = b % 2;
+    TransitionBatch batch = testing::MakeBatch(engine.config_hash(), actor, sequence[actor]++, 25, rng);
+    if (zeroed && episodes >= kBreakAt) {
+      for (uint32_t t = 0; t < batch.num_steps(); ++t) {
+        for (int k = 0; k < 2; ++k) batch.actions()[size_t((t * 4 + kBroken) * 2 + k)] = 0.0f;
+      }
+    }
+    ASSERT_EQ(engine.Ingest(batch), std::nullopt) << "batch " << b;
+    if (sequence[actor] % 4 == 0) {
+      ASSERT_TRUE(engine.OnEpisode(testing::MakeTrainReport(actor, 1.0f)));
+      ++episodes;
+    }
+  }
+}
+
+std::map<std::string, std::vector<double>> LearnerCsv(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  std::vector<std::string> names;
+  std::map<std::string, std::vector<double>> columns;
+  for (std::string line; std::getline(in, line);) {
+    std::stringstream row(line);
+    size_t c = 0;
+    for (std::string f; std::getline(row, f, ','); ++c) {
+      if (names.size() <= c) {
+        names.push_back(f);
+      } else if (!f.empty()) {
+        columns[names[c]].push_back(std::stod(f));
+      }
+    }
+  }
+  return columns;
+}
+
+struct TrainedRun {
+  std::map<std::string, std::vector<double>> learner_csv;
+};
+
+TrainedRun TrainWith(const std::string& extra, bool zeroed, const std::string& name) {
+  const auto run_dir =
+      std::filesystem::temp_directory_path() / ("rqf_applied_" + name + std::to_string(::getpid()));
+  std::filesystem::remove_all(run_dir);
+  LearnerEngineOptions options;
+  options.run_id = testing::kRunId;
+  options.run_dir = run_dir;
+  options.stats_every_updates = 10;
+  auto engine = LearnerEngine::Create(testing::SmallConfig(extra), options);
+  EXPECT_TRUE(engine.ok()) << engine.status().ToString();
+  FeedRun(**engine, 60, zeroed);  // 15 episodes, 140 updates
+  EXPECT_TRUE((*engine)->FlushMetrics().ok());
+  engine->reset();
+  TrainedRun run{LearnerCsv(run_dir / "learner.csv")};
+  std::filesystem::remove_all(run_dir);
+  return run;
+}
+
+TEST(LearnerAppliedTargetTest,
+     AfterAZeroActionMalfunctionTheBrokenAgentsZeroedTransitionsTakeTheAppliedAction) {
+  for (const char* algorithm : {"RQF", "IQF", "SUM"}) {
+    SCOPED_TRACE(algorithm);
+    const TrainedRun run = TrainWith(Schedule("ZERO_ACTION") + " learner { algorithm: " + algorithm +
+                                         " malfunctioned_agent_target: APPLIED }",
+                                     /*zeroed=*/true, algorithm);
+    const std::vector<double>& applied = run.learner_csv.at("applied_3");
+    ASSERT_GE(applied.size(), 5u);
+    EXPECT_EQ(applied.front(), 0.0) << "before the malfunction every agent takes the max";
+    // The replay fills with zeroed transitions after the break: a growing share of the samples.
+    EXPECT_GT(applied.back(), 0.3);
+    EXPECT_LT(applied.back(), 1.0);
+    for (int healthy = 0; healthy < 3; ++healthy) {
+      for (double f : run.learner_csv.at("applied_" + std::to_string(healthy))) EXPECT_EQ(f, 0.0);
+    }
+  }
+}
+
+TEST(LearnerAppliedTargetTest, ThePapersMaxIsTheDefaultAndNeverChangesTheTarget) {
+  const TrainedRun run = TrainWith(Schedule("ZERO_ACTION"), /*zeroed=*/true, "max");
+  for (double f : run.learner_csv.at("applied_3")) EXPECT_EQ(f, 0.0);
+}
+
+TEST(LearnerAppliedTargetTest, ModesWhoseActionStillActsKeepTheMax) {
+  for (const char* mode : {"INVERTED", "NOISY"}) {
+    SCOPED_TRACE(mode);
+    const std::string noisy = std::string(mode) == "NOISY" ? " sigma: 0.3" : "";
+    const std::string schedule =
+        "schedule { event { at_episode: 4 malfunction { agent: 3 mode: " + std::string(mode) + noisy +
+        " } } }";
+    // Even with zeros recorded (not what these modes record), the learner does not hold the action as
+    // ignored.
+    const TrainedRun run =
+        TrainWith(schedule + " learner { malfunctioned_agent_target: APPLIED }", /*zeroed=*/true, mode);
+    for (double f : run.learner_csv.at("applied_3")) EXPECT_EQ(f, 0.0);
+  }
+}
+
+TEST(LearnerAppliedTargetTest, ALockedJointsTransitionsSinceTheLockTakeTheAppliedActionWhateverWasRecorded) {
+  // Under LOCKED_JOINT the actor records the policy's actions, so the learner goes by when it began to hold
+  // it.
+  const TrainedRun run =
+      TrainWith(Schedule("LOCKED_JOINT") + " learner { malfunctioned_agent_target: APPLIED }",
+                /*zeroed=*/false, "locked");
+  const std::vector<double>& applied = run.learner_csv.at("applied_3");
+  EXPECT_EQ(applied.front(), 0.0);
+  EXPECT_GT(applied.back(), 0.3);
+  EXPECT_LT(applied.back(), 1.0);
+}
+
+}  // namespace
+}  // namespace rqf
