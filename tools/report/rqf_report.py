@@ -8,14 +8,18 @@ the grid name of an rqf-experiment run directory (<name>-seed<N>, e.g. rqf_c0-se
 name is not its algorithm's, else its algorithm (learner.algorithm of its config.textproto). Writes into --out
 (default: <run>/report for one run; for several, report/ in the deepest directory that holds them all, e.g.
 exp/report for `--runs exp/*`): fig2.png + fig2.csv (the final tests as markers at their episode),
-fig3.png, table1.md + table1.csv + table1.png,
-recovery.md + recovery.csv (the episodes each run took to regain its pre-malfunction reward, recovery.py; the
-mean's 95% interval clipped at 0), claims.md + claims.csv (the paper's claims as paired differences over seeds:
-RQF - IQF and RQF - SUM in each phase's final-test reward and stable fraction, claims.py),
+fig3.png, table1.md + table1.csv + table1.png (our team reward in both readings of the paper's, readings.py:
+(a) the team scalar per episode, (b) summed over the agents as well; the paper's numbers beside both, and which
+reading puts ours inside the paper's interval; the stable fraction's interval clipped to [0, 1]),
+recovery.md + recovery.csv (the episodes each run took to regain its pre-malfunction reward over 3 full eval
+rounds, recovery.py; the mean's 95% interval clipped at 0), claims.md + claims.csv (the paper's claims as paired
+differences over seeds: RQF - IQF and RQF - SUM in each phase's final-test reward, in both readings, and stable
+fraction, claims.py),
 learner.png + learner.csv (the learners' diagnostics: mean Q, |TD error|, loss, maximisation gap, c_j and
 greedy-action statistics against updates, and where a run diverged), and notes.txt (missing data: unfinished
 runs, fewer seeds than the paper's three, absent final tests, rounds without kept trajectories for Fig. 3;
-learner hyperparameters and stabilisers other than the paper's -- also repeated in table1.md and on stdout,
+learner hyperparameters and stabilisers other than the paper's, final tests of another length than the paper's
+1,000 episodes -- also repeated in table1.md and on stdout,
 as "missing data: ..." and "differs from the paper: ..." lines). A live run can be reported: the report
 is of the rounds written so far, and the run is named as not complete. With --videos, also videos/<label>-before.mp4 and
 -after.mp4: one greedy episode of each algorithm's best run per phase, rendered by rqf-render (videos.py).
@@ -24,7 +28,8 @@ A path among --runs that exists but is not a run directory (what `--runs exp/*` 
 exp/logs, a report folder, a file) is skipped with a note on stderr, as long as another path is a run.
 
 Exit codes: 0 written; 2 bad input (no path that is a run directory, a path that does not exist, a labelled
-path that is not a run directory, two runs of the same algorithm and seed); 1 anything else.
+path that is not a run directory, two runs of the same algorithm and seed, an --out that exists and is not a
+directory); 1 anything else.
 """
 
 import argparse
@@ -41,7 +46,8 @@ from run_groups import group_runs, run_label  # noqa: E402
 
 
 def missing_data_notes(groups):
-    """What the runs lack against the paper's experiment (seeds, final tests, unfinished runs)."""
+    """What the runs lack against the paper's experiment (seeds, final tests, unfinished runs). A final test
+    that is there but of another length is a difference of protocol (protocol_notes), not missing data."""
     notes = []
     for algorithm, runs in groups.items():
         seeds = [r.seed for r in runs]
@@ -57,15 +63,24 @@ def missing_data_notes(groups):
                 if phase == 1 and not run.malfunctions:
                     notes.append(f"{run.name}: its schedule has no malfunction")
                     continue
-                test = run.final_test(phase)
-                if test is None:
+                if run.final_test(phase) is None:
                     notes.append(f"{run.name}: no final test {label} the malfunction; Table I leaves it out")
-                elif test.episodes != PAPER_TEST_EPISODES:
-                    notes.append(f"{run.name}: the final test {label} the malfunction has {test.episodes} "
-                                 f"episodes (the paper: {PAPER_TEST_EPISODES})")
         malfunction_sets = {tuple(r.malfunctions) for r in runs}
         if len(malfunction_sets) > 1:
             notes.append(f"{algorithm}: the runs break the leg at different episodes {sorted(malfunction_sets)}")
+    return notes
+
+
+def protocol_notes(groups):
+    """Where the runs' final tests differ from the paper's protocol (their number of episodes)."""
+    notes = []
+    for runs in groups.values():
+        for run in runs:
+            for phase, label in ((0, "before"), (1, "after")):
+                test = run.final_test(phase)
+                if test is not None and test.episodes != PAPER_TEST_EPISODES:
+                    notes.append(f"{run.name}: the final test {label} the malfunction has {test.episodes} "
+                                 f"episodes (the paper: {PAPER_TEST_EPISODES})")
     return notes
 
 
@@ -82,6 +97,16 @@ def default_out(runs):
     return os.path.join(os.path.commonpath(dirs), "report")
 
 
+def out_problem(out):
+    """Why OUT cannot be the report's directory (a file, or beneath one), or None."""
+    if os.path.exists(out):
+        return None if os.path.isdir(out) else "exists and is not a directory (give a directory for the report)"
+    parent = os.path.dirname(os.path.abspath(out))
+    while not os.path.exists(parent):
+        parent = os.path.dirname(parent)
+    return None if os.path.isdir(parent) else f"{parent} is not a directory, so it cannot hold the report"
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(prog="rqf-report", description=__doc__.split("\n\n")[0])
     parser.add_argument("--runs", nargs="+", required=True, metavar="[LABEL=]DIR", help="run directories")
@@ -96,6 +121,11 @@ def main(argv=None):
         args = parser.parse_args(argv)
     except SystemExit as e:
         return 0 if e.code == 0 else 2
+    if args.out is not None:
+        problem = out_problem(args.out)
+        if problem:
+            print(f"rqf-report: --out {args.out}: {problem}", file=sys.stderr)
+            return 2
     try:
         runs, not_runs = [], []
         for value in args.runs:
@@ -133,7 +163,7 @@ def main(argv=None):
         args.out = default_out(runs)
     os.makedirs(args.out, exist_ok=True)
     missing = missing_data_notes(groups)
-    settings = setting_notes(groups)
+    settings = protocol_notes(groups) + setting_notes(groups)
     notes = missing + settings
     malfunctions = sorted({ep for runs_ in groups.values() for r in runs_ for ep in r.malfunctions})
     out = lambda name: os.path.join(args.out, name)  # noqa: E731

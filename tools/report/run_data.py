@@ -4,6 +4,7 @@ eval.csv's rows and the kept greedy trajectories. A run directory is what rqf-la
 
 import csv
 import os
+import re
 
 import textproto
 
@@ -11,6 +12,8 @@ RUN_ID_FILE = "run_id"
 CONFIG_FILE = "config.textproto"
 EVAL_FILE = "eval.csv"
 LEARNER_LOG = "learner.log"
+LEARNER_CSV = "learner.csv"
+DEFAULT_AGENTS = 4  # the multi-agent Ant "4x2", the one task a config describes: one agent per leg
 COMPLETE_LINE = "the run is complete"  # the learner's log line at the end of a finished run
 
 EVAL_COLUMNS = ("round", "global_episode", "version", "episodes", "mean_return", "ci95", "stddev",
@@ -46,6 +49,19 @@ def is_complete(run_dir):
         return False
     with open(log, encoding="utf-8", errors="replace") as f:
         return any(COMPLETE_LINE in line for line in f)
+
+
+def agent_count(run_dir):
+    """(number of agents, where it was read): the c_j columns of learner.csv's header, one per agent (the team
+    weights every learner logs, IQF included); else DEFAULT_AGENTS, the Ant 4x2 that the config does not name."""
+    path = os.path.join(run_dir, LEARNER_CSV)
+    if os.path.isfile(path):
+        with open(path, newline="", encoding="utf-8", errors="replace") as f:
+            header = next(csv.reader(f), [])
+        agents = sum(1 for column in header if re.fullmatch(r"c_[0-9]+", column))
+        if agents > 0:
+            return agents, "learner.csv's c_j columns"
+    return DEFAULT_AGENTS, "no learner.csv with c_j columns: the Ant 4x2's, by default"
 
 
 def malfunction_episodes(config):
@@ -91,6 +107,7 @@ class RunData:
         self.final_test_episodes = int(self.config.path("evaluation.final_test_episodes", 0))
         self.malfunctions = malfunction_episodes(self.config)
         self.rounds = self._read_eval()
+        self.agents, self.agents_source = agent_count(self.run_dir)
         # A run directory of CSVs alone (docs/results/) has no learner.log: there the end-of-training final test
         # in eval.csv says that the run reached its end.
         self.complete = is_complete(self.run_dir) or (

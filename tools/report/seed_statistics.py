@@ -1,5 +1,6 @@
 """Mean and 95% confidence interval over seeds (Student t, n - 1 degrees of freedom), without scipy
-(not a dependency of the project: deploy/setup.sh installs numpy and matplotlib only)."""
+(not a dependency of the project: deploy/setup.sh installs numpy and matplotlib only); for a fraction (the
+stable fraction) the same interval clipped to [0, 1]."""
 
 import math
 
@@ -47,3 +48,24 @@ def mean_ci95(values):
         return mean, None, n
     var = sum((v - mean) ** 2 for v in values) / (n - 1)
     return mean, student_t_quantile(0.975, n - 1) * math.sqrt(var / n), n
+
+
+def proportion_interval(mean, ci):
+    """(low, high): the t interval mean +- ci of a fraction over seeds, intersected with [0, 1].
+
+    Why this interval for a stable fraction: what it estimates (a setting's expected fraction of test episodes
+    never upside down) lies in [0, 1], so the intersection covers it exactly when the t interval does -- the
+    same coverage, without the impossible bounds that two or three seeds give ("0.85 +- 1.91"). A binomial
+    interval (Wilson, Clopper-Pearson) would treat the seeds' episodes as one sample and leave out the spread
+    between seeds, the larger part here (1,000 test episodes per seed, seeds far apart)."""
+    return max(0.0, mean - ci), min(1.0, mean + ci)
+
+
+def format_proportion(mean, ci, digits=2):
+    """'0.85 [0.60, 1.00]' (the clipped interval of proportion_interval); one seed: '0.85 (1 seed, no CI)'."""
+    if mean is None:
+        return "no data"
+    if ci is None:
+        return f"{mean:.{digits}f} (1 seed, no CI)"
+    low, high = proportion_interval(mean, ci)
+    return f"{mean:.{digits}f} [{low:.{digits}f}, {high:.{digits}f}]"

@@ -5,7 +5,8 @@
                      [--up-to-episode N]
 
 LABEL names the setting; runs with the same label and algorithm are seeds of one arm (IQF, RQF or SUM), and
-their rows are summarised as mean ± 95% CI (Student's t over seeds; a single seed has no interval). Per run,
+their rows are summarised as mean ± 95% CI (Student's t over seeds; a single seed has no interval; for the two
+stable fractions the t interval clipped to [0, 1], printed "0.85 [0.21, 1.00]"). Per run,
 from its CSVs:
   - stable, return: the greedy stable fraction and mean return of the last 5 periodic evaluation rounds
     (eval.csv, the mean over the rounds of each round's value);
@@ -31,7 +32,7 @@ import sys
 
 from learner_curves import LearnerCsvError, LearnerCurve, parse_labelled
 from run_data import RunData, RunDirError
-from seed_statistics import mean_ci95
+from seed_statistics import mean_ci95, proportion_interval
 
 LAST_ROUNDS = 5
 SPEED_EPISODES = 500
@@ -81,6 +82,7 @@ class StrengthRow:
 METRICS = (("stable", "stable (last 5)", 2), ("greedy_return", "return (last 5)", 1), ("speed", "speed m/s", 2),
            ("flips_per_100", "flips/100 train", 1), ("max_loss", "max loss", 3),
            ("final_stable", "final test stable", 2), ("final_return", "final test return", 1))
+PROPORTIONS = ("stable", "final_stable")  # fractions: their interval over seeds is clipped to [0, 1]
 
 
 def fmt(value, digits):
@@ -110,14 +112,21 @@ def write(rows, md_path, csv_path=None):
     for r in rows:
         lines.append(f"| {r.label} | {r.algorithm} | {r.seed} | {r.last_episode:,} | {r.updates:,} | " +
                      " | ".join(fmt(getattr(r, m), d) for m, _, d in METRICS) + " |")
-    lines += ["", "Per setting and arm, mean ± 95% CI over seeds:", "",
+    lines += ["", "Per setting and arm, mean ± 95% CI over seeds (Student's t; for the stable fractions clipped to "
+              "[0, 1], as mean [low, high]):", "",
               "| setting | arm | seeds | " + " | ".join(h for _, h, _ in METRICS) + " |",
               "|" + "---|" * (3 + len(METRICS))]
     for label, algorithm, seeds, stats in summary(rows):
         cells = []
         for m, _, d in METRICS:
             mean, half = stats[m]
-            cells.append(fmt(mean, d) + ("" if half is None else f" ± {fmt(half, d)}"))
+            if half is None:
+                cells.append(fmt(mean, d))
+            elif m in PROPORTIONS:
+                low, high = proportion_interval(mean, half)
+                cells.append(f"{fmt(mean, d)} [{fmt(low, d)}, {fmt(high, d)}]")
+            else:
+                cells.append(f"{fmt(mean, d)} ± {fmt(half, d)}")
         lines.append(f"| {label} | {algorithm} | {', '.join(map(str, seeds))} | " + " | ".join(cells) + " |")
     with open(md_path + ".tmp", "w", encoding="utf-8") as f:
         f.write("\n".join(lines) + "\n")

@@ -1,8 +1,10 @@
 #!/usr/bin/python3
 """What rqf-report writes and says (issue 22, item 15), over fabricated run directories (report_runs_glob_test's):
 without --out it writes into <run>/report or the runs' common parent's report/, never the working directory;
-config differences from the paper are not called missing data; Fig. 2 marks the final tests; a Fig. 3 that
-cannot be drawn (no trajectories/ kept) is said on stdout, not only in notes.txt.
+config differences from the paper are not called missing data, nor is a final test of another length than the
+paper's; an --out that is a file is refused in one line with exit code 2; Table I gives both readings of the
+paper's team reward; Fig. 2 marks the final tests; a Fig. 3 that cannot be drawn (no trajectories/ kept) is said
+on stdout, not only in notes.txt.
 
 Environment (set by CTest): RQF_REPORT."""
 
@@ -61,6 +63,43 @@ class ReportOutputTest(unittest.TestCase):
         missing = [line for line in lines if line.startswith("rqf-report: missing data: ")]
         self.assertTrue(missing, "two seeds of three, 10-episode final tests")
         self.assertFalse([line for line in missing if "the paper's:" in line or "not the paper's" in line], missing)
+
+    def test_a_final_test_shorter_than_the_papers_is_a_difference_from_the_paper_not_missing_data(self):
+        result = report("--runs", *self.runs, "--out", os.path.join(self.tmp.name, "out"))
+        self.assertEqual(result.returncode, 0, result.stderr)
+        lines = result.stdout.splitlines()
+        self.assertIn("rqf-report: differs from the paper: RQF-seed1: the final test before the malfunction has 10 "
+                      "episodes (the paper: 1000)", lines)
+        self.assertFalse([line for line in lines if line.startswith("rqf-report: missing data: ")
+                          and "episodes (the paper:" in line], result.stdout)
+
+    def test_an_out_that_is_a_file_is_refused_in_one_line_with_exit_code_2(self):
+        existing = os.path.join(self.tmp.name, "report.md")
+        with open(existing, "w") as f:
+            f.write("kept\n")
+        for out in (existing, os.path.join(existing, "sub")):
+            result = report("--runs", *self.runs, "--out", out)
+            self.assertEqual(result.returncode, 2, result.stderr)
+            self.assertEqual(len(result.stderr.splitlines()), 1, result.stderr)
+            self.assertTrue(result.stderr.startswith(f"rqf-report: --out {out}: "), result.stderr)
+            self.assertNotIn("Traceback", result.stderr)
+        self.assertIn("exists and is not a directory", report("--runs", *self.runs, "--out", existing).stderr)
+        with open(existing) as f:
+            self.assertEqual(f.read(), "kept\n", "the file is left as it was")
+
+    def test_table1_gives_our_team_reward_in_both_readings(self):
+        out = os.path.join(self.tmp.name, "out")
+        self.assertEqual(report("--runs", *self.runs, "--out", out).returncode, 0)
+        with open(os.path.join(out, "table1.md")) as f:
+            rows = {cells[0]: cells[1:] for cells in
+                    ([c.strip() for c in line.strip().strip("|").split("|")] for line in f if line.startswith("| R"))}
+        # Final tests 102 and 202 before the malfunction (mean 152, t interval 12.706 * 70.71 / 1.414 = 635.3);
+        # these runs keep no learner.csv, so reading (b) takes the Ant 4x2's four agents: 608 +- 2541.2.
+        self.assertEqual(rows["RQF (ours, 2 seeds), reading (a): the team scalar per episode"][0], "152.00 ± 635.31")
+        self.assertEqual(rows["RQF (ours, 2 seeds), reading (b): summed over the 4 agents (×4)"][0],
+                         "608.00 ± 2541.24")
+        self.assertEqual(rows["RQF (paper, 3 runs)"][0], "663.74 ± 48.24")
+        self.assertEqual(rows["RQF: which reading puts ours inside the paper's 95% interval"][0], "neither reading")
 
     def test_fig2_marks_each_phases_final_test_at_its_episode(self):
         out = os.path.join(self.tmp.name, "out")

@@ -1,7 +1,8 @@
 #!/usr/bin/python3
-"""The report's parts that need no run: the text-format reader, the Student t interval, the learner
-diagnostics, the departures from the paper's settings, the recovery time, the paired claims and the grouping
-of runs."""
+"""The report's parts that need no run: the text-format reader, the Student t interval and its clipped form
+for stable fractions, the learner diagnostics, the departures from the paper's settings, the recovery time,
+the paired claims and Table I in both readings of the paper's team reward, the number of agents and the
+grouping of runs."""
 
 import csv
 import os
@@ -20,6 +21,7 @@ import recovery  # noqa: E402
 import run_data  # noqa: E402
 import run_groups  # noqa: E402
 import seed_statistics  # noqa: E402
+import table1  # noqa: E402
 import textproto  # noqa: E402
 
 
@@ -55,6 +57,22 @@ class StudentTTest(unittest.TestCase):
         self.assertEqual((mean, n), (2.0, 3))
         self.assertAlmostEqual(ci, 4.3027 * 1.0 / 3 ** 0.5, places=3)
         self.assertEqual(seed_statistics.mean_ci95([5.0]), (5.0, None, 1))
+
+
+class ProportionIntervalTest(unittest.TestCase):
+    def test_a_stable_fraction_interval_is_the_t_interval_clipped_to_0_1(self):
+        low, high = seed_statistics.proportion_interval(0.5, 0.1)
+        self.assertAlmostEqual(low, 0.4)
+        self.assertAlmostEqual(high, 0.6)
+        self.assertEqual(seed_statistics.proportion_interval(0.85, 1.91), (0.0, 1.0))
+
+    def test_it_is_printed_as_the_mean_and_its_bounds_never_as_plus_minus_past_1(self):
+        # Two seeds, 0.70 and 1.00: mean 0.85, t interval 12.706 * 0.212 / sqrt(2) = 1.91, i.e. [-1.06, 2.76].
+        mean, ci, _ = seed_statistics.mean_ci95([0.70, 1.00])
+        self.assertAlmostEqual(ci, 1.906, places=3)
+        self.assertEqual(seed_statistics.format_proportion(mean, ci), "0.85 [0.00, 1.00]")
+        self.assertEqual(seed_statistics.format_proportion(0.85, None), "0.85 (1 seed, no CI)")
+        self.assertEqual(seed_statistics.format_proportion(None, None), "no data")
 
 
 def write_learner_csv(path, rows, per_agent=False):
@@ -129,6 +147,15 @@ class FakeEvalRun:
 class RecoveryTest(unittest.TestCase):
     # Level 100 over episodes 500..900 (the 500 before the malfunction at 1000); threshold 80.
     BEFORE = [(400, 0.0), (500, 90.0), (600, 100.0), (700, 110.0), (800, 100.0), (900, 100.0)]
+    # Three rounds after the malfunction whose mean is the level: recovered at the third, 300 episodes after it.
+    REGAINED = [(1100, 100.0), (1200, 100.0), (1300, 100.0)]
+
+    def write(self, groups):
+        """recovery.md's lines and recovery.csv's rows for {label: runs}."""
+        with tempfile.TemporaryDirectory() as tmp:
+            lines = recovery.write_recovery(groups, os.path.join(tmp, "r.md"), os.path.join(tmp, "r.csv"))
+            with open(os.path.join(tmp, "r.csv")) as f:
+                return lines, list(csv.DictReader(f))
 
     def test_recovery_is_the_first_round_whose_three_round_mean_regains_80_percent(self):
         run = FakeEvalRun(1, 1000, self.BEFORE + [(1100, 10.0), (1200, 60.0), (1300, 90.0), (1400, 95.0),
@@ -136,49 +163,91 @@ class RecoveryTest(unittest.TestCase):
         rec = recovery.recovery(run)
         self.assertAlmostEqual(rec.level, 100.0)
         self.assertAlmostEqual(rec.threshold, 80.0)
-        # Windows: [10] 10, [10, 60] 35, [10, 60, 90] 53.3, [60, 90, 95] 81.7 >= 80 at episode 1400.
+        # Full windows: [10, 60, 90] 53.3 at episode 1300, [60, 90, 95] 81.7 >= 80 at episode 1400.
         self.assertEqual(rec.episodes, 400)
 
+    def test_one_lucky_round_after_the_malfunction_is_not_a_recovery(self):
+        # The first round is at the level, the next two far below it: a window of the first round alone (the old
+        # rule) would say "recovered at 100"; the full windows [100, 0, 0] 33.3 and [0, 0, 60] 20 do not reach 80.
+        run = FakeEvalRun(1, 1000, self.BEFORE + [(1100, 100.0), (1200, 0.0), (1300, 0.0), (1400, 60.0)])
+        rec = recovery.recovery(run)
+        self.assertIsNone(rec.episodes)
+        self.assertEqual(rec.status(), "not recovered")
+
+    def test_the_earliest_recovery_is_at_the_third_round_after_the_malfunction(self):
+        rec = recovery.recovery(FakeEvalRun(1, 1000, self.BEFORE + self.REGAINED))
+        self.assertEqual((rec.episodes, rec.round), (300, 13))
+
+    def test_fewer_than_three_rounds_after_the_malfunction_are_no_data_not_a_failure_to_recover(self):
+        rec = recovery.recovery(FakeEvalRun(1, 1000, self.BEFORE + [(1100, 100.0), (1200, 100.0)]))
+        self.assertIsNone(rec.episodes)
+        self.assertFalse(rec.measured)
+        self.assertEqual(rec.status(), "fewer than 3 rounds after the malfunction")
+        lines, _ = self.write({"RQF": [FakeEvalRun(1, 1000, self.BEFORE + [(1100, 100.0)])]})
+        self.assertIn("| RQF | no data | 0 of 0 | seed 1: fewer than 3 rounds after the malfunction |", lines)
+
     def test_a_negative_level_must_be_regained_within_20_percent_of_its_size(self):
-        run = FakeEvalRun(1, 1000, [(900, -50.0), (1100, -61.0), (1200, -59.0), (1300, -60.0)])
+        run = FakeEvalRun(1, 1000, [(900, -50.0), (1100, -61.0), (1200, -59.0), (1300, -61.0), (1400, -59.0)])
         rec = recovery.recovery(run)
         self.assertAlmostEqual(rec.threshold, -60.0)
-        self.assertEqual(rec.episodes, 200)  # windows [-61] -61, [-61, -59] -60 >= -60 at episode 1200
+        self.assertTrue(rec.negative_level)
+        # Full windows: [-61, -59, -61] -60.3 < -60 at episode 1300, [-59, -61, -59] -59.7 >= -60 at episode 1400.
+        self.assertEqual(rec.episodes, 400)
+
+    def test_the_seeds_with_a_negative_level_are_named_and_the_rule_for_them_is_stated(self):
+        negative = FakeEvalRun(2, 1000, [(900, -50.0), (1100, -50.0), (1200, -50.0), (1300, -50.0)])
+        lines, rows = self.write({"IQF": [FakeEvalRun(1, 1000, self.BEFORE + self.REGAINED), negative]})
+        self.assertIn("| IQF | 300 [300, 300] | 2 of 2 | seed 1: 300, seed 2: 300 (negative level -50.0: threshold "
+                      "-60.0) |", lines)
+        self.assertIn("For a negative level that threshold is 20% worse than the level", lines[-1])
+        self.assertIn("negative levels: IQF seed 2 (level -50.0, threshold -60.0)", lines[-1])
+        self.assertEqual([r["negative_level"] for r in rows], ["0", "1"])
 
     def test_a_run_that_never_regains_it_is_not_recovered_and_one_without_malfunction_has_no_data(self):
-        self.assertIsNone(recovery.recovery(FakeEvalRun(1, 1000, self.BEFORE + [(1100, 10.0)])).episodes)
+        never = FakeEvalRun(1, 1000, self.BEFORE + [(1100, 10.0), (1200, 10.0), (1300, 10.0)])
+        self.assertEqual(recovery.recovery(never).status(), "not recovered")
         self.assertIsNone(recovery.recovery(FakeEvalRun(1, None, self.BEFORE)))
 
+    def test_the_papers_schedule_takes_its_level_from_the_500_episodes_before_episode_30000(self):
+        # 60,000 episodes, a round every 100, the malfunction at 30,000: 150 up to episode 29,400, 200 over the
+        # level's window [29,500, 30,000), 100 for 2,000 episodes after it, then 200 again.
+        returns = [(e, 150.0 if e < 29500 else 200.0 if e < 30000 else 100.0 if e <= 32000 else 200.0)
+                   for e in range(100, 60001, 100)]
+        rec = recovery.recovery(FakeEvalRun(1, 30000, returns))
+        self.assertAlmostEqual(rec.level, 200.0)
+        self.assertEqual(rec.rounds_after, 300)
+        # Threshold 160: the first window with two rounds of 200 again, episodes 32,000-32,200, has mean 166.7.
+        self.assertEqual(rec.episodes, 2200)
+
     def test_the_table_gives_the_mean_over_recovered_seeds_and_counts_them(self):
-        runs = [FakeEvalRun(1, 1000, self.BEFORE + [(1100, 100.0)]), FakeEvalRun(2, 1000, self.BEFORE + [(1100, 0.0)])]
-        with tempfile.TemporaryDirectory() as tmp:
-            lines = recovery.write_recovery({"RQF": runs}, os.path.join(tmp, "r.md"), os.path.join(tmp, "r.csv"))
-            with open(os.path.join(tmp, "r.csv")) as f:
-                rows = list(csv.DictReader(f))
-        self.assertIn("| RQF | 100 (1 seed, no CI) | 1 of 2 | seed 1: 100, seed 2: not recovered |", lines)
+        runs = [FakeEvalRun(1, 1000, self.BEFORE + self.REGAINED),
+                FakeEvalRun(2, 1000, self.BEFORE + [(1100, 0.0), (1200, 0.0), (1300, 0.0)])]
+        lines, rows = self.write({"RQF": runs})
+        self.assertIn("| RQF | 300 (1 seed, no CI) | 1 of 2 | seed 1: 300, seed 2: not recovered |", lines)
         self.assertEqual([r["status"] for r in rows], ["recovered", "not recovered"])
 
     def test_the_interval_of_a_recovery_time_is_clipped_at_zero(self):
-        # Recoveries of 100, 500 and 100 episodes: mean 233, t interval +- 574, which would reach -341.
-        after = {1: [(1100, 100.0)], 2: [(1100, 0.0), (1200, 0.0), (1300, 0.0), (1400, 0.0), (1500, 500.0)],
-                 3: [(1100, 100.0)]}
+        # Recoveries of 300, 900 and 300 episodes: mean 500, t interval +- 4.303 * 346.4 / sqrt(3) = 860.5, which
+        # would reach -360.
+        # Seed 2: eight rounds of 0, then 240 at episode 1900, whose window [0, 0, 240] is the first to reach 80.
+        after = {1: self.REGAINED, 2: [(e, 0.0) for e in range(1100, 1900, 100)] + [(1900, 240.0)], 3: self.REGAINED}
         runs = [FakeEvalRun(seed, 1000, self.BEFORE + after[seed]) for seed in (1, 2, 3)]
-        with tempfile.TemporaryDirectory() as tmp:
-            lines = recovery.write_recovery({"IQF": runs}, os.path.join(tmp, "r.md"), os.path.join(tmp, "r.csv"))
-        self.assertIn("| IQF | 233 [0, 807] | 3 of 3 | seed 1: 100, seed 2: 500, seed 3: 100 |", lines)
+        lines, _ = self.write({"IQF": runs})
+        self.assertIn("| IQF | 500 [0, 1361] | 3 of 3 | seed 1: 300, seed 2: 900, seed 3: 300 |", lines)
         self.assertEqual(recovery.recovery_cell(300.0, 50.0), "300 [250, 350]")
 
 
 class FakeFinalTest:
-    def __init__(self, mean_return, stable_fraction):
-        self.mean_return, self.stable_fraction = mean_return, stable_fraction
+    def __init__(self, mean_return, stable_fraction, episodes=1000):
+        self.mean_return, self.stable_fraction, self.episodes = mean_return, stable_fraction, episodes
 
 
 class FakeTestedRun:
     """A run with final tests {phase: (mean_return, stable_fraction)}; a phase left out has none."""
 
-    def __init__(self, seed, tests):
-        self.seed = seed
+    def __init__(self, seed, tests, agents=4):
+        self.seed, self.agents = seed, agents
+        self.agents_source = "learner.csv's c_j columns"
         self.tests = {phase: FakeFinalTest(*t) for phase, t in tests.items()}
 
     def final_test(self, phase):
@@ -195,8 +264,9 @@ class ClaimsTest(unittest.TestCase):
             "SUM": [FakeTestedRun(1, {0: (30, 0.6), 1: (40, 0.8)}), FakeTestedRun(2, {0: (25, 0.6)})],
         }
 
-    def find(self, diffs, second, phase, metric):
-        [d] = [d for d in diffs if d.second == second and d.phase == phase and d.metric == metric]
+    def find(self, diffs, second, phase, metric, reading="a"):
+        [d] = [d for d in diffs if d.second == second and d.phase == phase and d.metric == metric
+               and d.reading == (reading if metric == "reward" else None)]
         return d
 
     def test_differences_are_paired_by_seed_and_the_interval_is_students_t(self):
@@ -230,12 +300,104 @@ class ClaimsTest(unittest.TestCase):
             with open(os.path.join(tmp, "c.csv"), newline="") as f:
                 rows = list(csv.DictReader(f))
             self.assertEqual(sorted(os.listdir(tmp)), ["c.csv", "c.md"])
-        self.assertEqual(len(rows), 8)
-        row = [r for r in rows if r["comparison"] == "RQF-IQF" and r["phase"] == "after" and r["metric"] == "reward"][0]
+        self.assertEqual(len(rows), 12, "2 comparisons x 2 phases x (reward in 2 readings, stable)")
+        row = [r for r in rows if r["comparison"] == "RQF-IQF" and r["phase"] == "after" and r["metric"] == "reward"
+               and r["reading"] == "a"][0]
         self.assertEqual((row["seeds"], row["differences"]), ("1 2 3", "50 60 70"))
         self.assertAlmostEqual(float(row["mean"]), 60.0)
-        self.assertIn("| RQF − IQF | after | reward | 1: +50.0, 2: +60.0, 3: +70.0 | +60.0 ± 24.8 | "
-                      "RQF above IQF at 95% |", lines)
+        self.assertIn("| RQF − IQF | after | reward, reading (a): the team scalar per episode | 1: +50.0, 2: +60.0, "
+                      "3: +70.0 | +60.0 ± 24.8 | RQF above IQF at 95% | +351.9 | no |", lines)
+        self.assertIn("| RQF − IQF | after | reward, reading (b): summed over the 4 agents (×4) | 1: +200.0, "
+                      "2: +240.0, 3: +280.0 | +240.0 ± 99.4 | RQF above IQF at 95% | +351.9 | no |", lines)
+
+    def test_reading_b_is_each_runs_return_times_its_agents_so_four_times_reading_a_interval_included(self):
+        diffs = claims.paired_differences(self.groups())
+        a, b = self.find(diffs, "IQF", "before", "reward", "a"), self.find(diffs, "IQF", "before", "reward", "b")
+        self.assertEqual(b.differences, [4 * x for x in a.differences])
+        self.assertAlmostEqual(b.mean, 4 * a.mean)
+        self.assertAlmostEqual(b.ci95, 4 * a.ci95)
+        self.assertEqual(b.verdict(), a.verdict())
+        # The stable fraction is one row, the same in both readings.
+        self.assertEqual(len([d for d in diffs if d.second == "IQF" and d.phase == "before" and d.metric == "stable"]),
+                         1)
+
+    def test_reading_b_scales_each_run_by_its_own_number_of_agents(self):
+        groups = {"RQF": [FakeTestedRun(1, {0: (10, 0.5)}, agents=2)], "IQF": [FakeTestedRun(1, {0: (3, 0.5)})]}
+        b = self.find(claims.paired_differences(groups), "IQF", "before", "reward", "b")
+        self.assertEqual(b.differences, [2 * 10 - 4 * 3])
+
+    def test_the_papers_difference_of_its_means_stands_beside_ours_with_whether_our_interval_holds_it(self):
+        diffs = claims.paired_differences(self.groups())
+        before = self.find(diffs, "IQF", "before", "reward", "b")  # +80 +- 99.4: [-19.4, 179.4]
+        self.assertAlmostEqual(before.paper(), 663.74 - 566.43)
+        self.assertEqual(before.paper_inside(), "yes")
+        self.assertEqual(self.find(diffs, "IQF", "before", "reward", "a").paper_inside(), "no")  # [-4.8, 44.8]
+        self.assertIsNone(self.find(diffs, "SUM", "before", "reward").paper(), "the paper has no SUM")
+        self.assertEqual(self.find(diffs, "SUM", "after", "reward").paper_inside(), "")
+
+
+class Table1Test(unittest.TestCase):
+    def groups(self):
+        # IQF before: 140.0, 141.6, 143.2 (mean 141.6, t interval 4.303 * 1.6 / sqrt(3) = 3.97), x4: 566.4 +- 15.9,
+        # inside the paper's 566.43 +- 15.64; after: 190, 200, 210 (200 +- 24.8), inside the paper's
+        # 380.76 +- 217.52, x4: 800, not. Stable before 0.9, 1.0, 1.0: 0.967 +- 0.143, whose t interval passes 1.
+        return {"IQF": [FakeTestedRun(s, {0: b, 1: a}) for s, b, a in
+                        ((1, (140.0, 0.9), (190.0, 0.80)), (2, (141.6, 1.0), (200.0, 0.90)),
+                         (3, (143.2, 1.0), (210.0, 0.85)))],
+                "SUM": [FakeTestedRun(1, {0: (10.0, 0.5), 1: (20.0, 0.5)})]}
+
+    def rows(self):
+        return {row[0]: row[1:] for row in table1.table1_rows(table1.table1_cells(self.groups()),
+                                                              {"IQF": 4, "SUM": 4})}
+
+    def test_our_team_reward_is_given_in_both_readings_beside_the_papers_numbers(self):
+        rows = self.rows()
+        self.assertEqual(list(rows)[:4], ["IQF (ours, 3 seeds), reading (a): the team scalar per episode",
+                                          "IQF (ours, 3 seeds), reading (b): summed over the 4 agents (×4)",
+                                          "IQF (paper, 3 runs)",
+                                          "IQF: which reading puts ours inside the paper's 95% interval"])
+        self.assertEqual(rows["IQF (ours, 3 seeds), reading (a): the team scalar per episode"][0::2],
+                         ["141.60 ± 3.97", "200.00 ± 24.84"])
+        self.assertEqual(rows["IQF (ours, 3 seeds), reading (b): summed over the 4 agents (×4)"][0::2],
+                         ["566.40 ± 15.90", "800.00 ± 99.37"])
+        self.assertEqual(rows["IQF (paper, 3 runs)"], ["566.43 ± 15.64", "0.98 ± 0.00", "380.76 ± 217.52",
+                                                       "0.87 ± 0.08"])
+
+    def test_the_last_row_says_which_reading_puts_ours_inside_the_papers_interval(self):
+        self.assertEqual(self.rows()["IQF: which reading puts ours inside the paper's 95% interval"],
+                         ["reading (b) only", "no (the same in both)", "reading (a) only", "yes (the same in both)"])
+
+    def test_a_group_the_paper_lacks_has_our_rows_only(self):
+        self.assertEqual([label for label in self.rows() if label.startswith("SUM")],
+                         ["SUM (ours, 1 seed), reading (a): the team scalar per episode",
+                          "SUM (ours, 1 seed), reading (b): summed over the 4 agents (×4)"])
+
+    def test_the_stable_fraction_is_the_same_in_both_readings_with_its_interval_clipped_at_1(self):
+        rows = self.rows()
+        for reading in ("reading (a): the team scalar per episode", "reading (b): summed over the 4 agents (×4)"):
+            self.assertEqual(rows[f"IQF (ours, 3 seeds), {reading}"][1], "0.97 [0.82, 1.00]")
+
+    def test_the_files_hold_both_readings_the_papers_numbers_and_the_number_of_agents(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            paths = [os.path.join(tmp, name) for name in ("t.md", "t.csv", "t.png")]
+            table1.write_table1(self.groups(), *paths, notes=[])
+            with open(paths[0]) as f:
+                markdown = f.read()
+            with open(paths[1], newline="") as f:
+                rows = {(r["algorithm"], r["phase"], r["metric"], r["reading"]): r for r in csv.DictReader(f)}
+        a, b = rows[("IQF", "before", "reward", "a")], rows[("IQF", "before", "reward", "b")]
+        self.assertAlmostEqual(float(b["mean"]), 4 * float(a["mean"]))
+        self.assertAlmostEqual(float(b["ci95"]), 4 * float(a["ci95"]))
+        self.assertEqual((b["agents"], b["paper_mean"], b["paper_ci95"], b["inside_paper_ci95"]),
+                         ("4", "566.43", "15.64", "yes"))
+        self.assertEqual(a["inside_paper_ci95"], "no")
+        stable = rows[("IQF", "before", "stable", "a and b")]
+        self.assertEqual(float(stable["high"]), 1.0)
+        self.assertGreater(float(stable["mean"]) + float(stable["ci95"]), 1.0, "the t interval itself passes 1")
+        self.assertIn("**reading (a): the team scalar per episode**", markdown)
+        self.assertIn("**reading (b): summed over the agents as well**", markdown)
+        self.assertIn("a flip counts -100 per agent, -400 with four", markdown)
+        self.assertIn("Reading (b)'s number of agents, per group: IQF 4 (learner.csv's c_j columns)", markdown)
 
 
 class FakeRunDir:
@@ -260,34 +422,60 @@ class RunLabelTest(unittest.TestCase):
         self.assertEqual(list(run_groups.group_runs(runs)), ["IQF", "RQF", "SUM", "RQF_C0"])
 
 
+def write_run_dir(directory, rounds, log=None, learner_header=None):
+    """A run directory of a 200-episode config: eval.csv rounds [(episode, final_test)], an optional learner.log
+    and an optional learner.csv holding only its header."""
+    os.makedirs(directory)
+    with open(os.path.join(directory, "run_id"), "w") as f:
+        f.write("r\n")
+    with open(os.path.join(directory, "config.textproto"), "w") as f:
+        f.write("total_training_episodes: 200\nevaluation { final_test_episodes: 10 }\n")
+    with open(os.path.join(directory, "eval.csv"), "w", newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow(run_data.EVAL_COLUMNS)
+        for n, (episode, final) in enumerate(rounds, 1):
+            writer.writerow([n, episode, n, 10, 1.0, 0.5, 1.0, 1.0, 100, int(final), 0])
+    if log is not None:
+        with open(os.path.join(directory, "learner.log"), "w") as f:
+            f.write(log)
+    if learner_header is not None:
+        with open(os.path.join(directory, "learner.csv"), "w") as f:
+            f.write(",".join(learner_header) + "\n")
+
+
 class RunCompletenessTest(unittest.TestCase):
     """A run is complete when its learner logged the end or, in a folder of its CSVs alone (docs/results/), when
     eval.csv holds the end-of-training final test."""
 
-    def write_run(self, directory, rounds, log=None):
-        os.makedirs(directory)
-        with open(os.path.join(directory, "run_id"), "w") as f:
-            f.write("r\n")
-        with open(os.path.join(directory, "config.textproto"), "w") as f:
-            f.write("total_training_episodes: 200\nevaluation { final_test_episodes: 10 }\n")
-        with open(os.path.join(directory, "eval.csv"), "w", newline="") as f:
-            writer = csv.writer(f)
-            writer.writerow(run_data.EVAL_COLUMNS)
-            for n, (episode, final) in enumerate(rounds, 1):
-                writer.writerow([n, episode, n, 10, 1.0, 0.5, 1.0, 1.0, 100, int(final), 0])
-        if log is not None:
-            with open(os.path.join(directory, "learner.log"), "w") as f:
-                f.write(log)
-
     def test_the_final_test_at_the_end_completes_a_run_of_csvs_alone(self):
         with tempfile.TemporaryDirectory() as tmp:
-            self.write_run(os.path.join(tmp, "done"), [(100, False), (200, True)])
-            self.write_run(os.path.join(tmp, "stopped"), [(100, False), (150, False)])
-            self.write_run(os.path.join(tmp, "logged"), [(100, False), (200, True)], log="learner: stop requested\n")
+            write_run_dir(os.path.join(tmp, "done"), [(100, False), (200, True)])
+            write_run_dir(os.path.join(tmp, "stopped"), [(100, False), (150, False)])
+            write_run_dir(os.path.join(tmp, "logged"), [(100, False), (200, True)], log="learner: stop requested\n")
             self.assertTrue(run_data.RunData(os.path.join(tmp, "done")).complete)
             self.assertFalse(run_data.RunData(os.path.join(tmp, "stopped")).complete)
             # With a log, the log decides.
             self.assertFalse(run_data.RunData(os.path.join(tmp, "logged")).complete)
+
+
+class RunAgentsTest(unittest.TestCase):
+    """Reading (b)'s factor: the number of agents, from learner.csv's team weights c_j, else the Ant 4x2's 4."""
+
+    def test_the_agents_are_counted_from_learner_csvs_team_weight_columns(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            write_run_dir(os.path.join(tmp, "four"), [(100, False)],
+                          learner_header=["updates", "loss", "c_0", "c_1", "c_2", "c_3", "q_0", "q_1", "q_2", "q_3"])
+            write_run_dir(os.path.join(tmp, "two"), [(100, False)], learner_header=["updates", "c_0", "c_1", "c_10x"])
+            four, two = run_data.RunData(os.path.join(tmp, "four")), run_data.RunData(os.path.join(tmp, "two"))
+        self.assertEqual((four.agents, four.agents_source), (4, "learner.csv's c_j columns"))
+        self.assertEqual(two.agents, 2)
+
+    def test_a_run_without_learner_csv_has_the_ant_4x2s_four_agents_and_says_it_is_the_default(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            write_run_dir(os.path.join(tmp, "bare"), [(100, False)])
+            run = run_data.RunData(os.path.join(tmp, "bare"))
+        self.assertEqual(run.agents, 4)
+        self.assertIn("by default", run.agents_source)
 
 
 class LearnerCurvesTest(unittest.TestCase):

@@ -72,11 +72,13 @@ class ReportOfAnExperimentRootTest(unittest.TestCase):
                       "(it is not a directory)", result.stderr)
         self.assertIn("rqf-report: RQF: seeds [1, 2]", result.stdout)
         with open(os.path.join(out, "table1.csv"), newline="") as f:
-            rows = {(r["algorithm"], r["phase"], r["metric"]): r for r in csv.DictReader(f)}
-        # Final tests: round 2 of each seed before (102, 202), round 4 after (104, 204).
-        self.assertAlmostEqual(float(rows[("RQF", "before", "reward")]["mean"]), 152.0)
-        self.assertAlmostEqual(float(rows[("RQF", "after", "reward")]["mean"]), 154.0)
-        self.assertEqual(rows[("RQF", "before", "reward")]["n_seeds"], "2")
+            rows = {(r["algorithm"], r["phase"], r["metric"], r["reading"]): r for r in csv.DictReader(f)}
+        # Final tests: round 2 of each seed before (102, 202), round 4 after (104, 204); reading (a) as eval.csv
+        # holds them, reading (b) four times that (no learner.csv: the Ant 4x2's four agents).
+        self.assertAlmostEqual(float(rows[("RQF", "before", "reward", "a")]["mean"]), 152.0)
+        self.assertAlmostEqual(float(rows[("RQF", "after", "reward", "a")]["mean"]), 154.0)
+        self.assertAlmostEqual(float(rows[("RQF", "after", "reward", "b")]["mean"]), 616.0)
+        self.assertEqual(rows[("RQF", "before", "reward", "a")]["n_seeds"], "2")
 
     def test_a_glob_that_matches_no_run_exits_2(self):
         result = report("--runs", os.path.join(self.root, "logs"), os.path.join(self.root, "spec.txt"),

@@ -89,52 +89,66 @@ class ReportTest(unittest.TestCase):
 
     def test_table_numbers_equal_a_recomputation_from_eval_csv(self):
         with open(os.path.join(self.out, "table1.csv"), newline="") as f:
-            table = {(r["algorithm"], r["phase"], r["metric"]): r for r in csv.DictReader(f)}
+            table = {(r["algorithm"], r["phase"], r["metric"], r["reading"]): r for r in csv.DictReader(f)}
         with open(os.path.join(self.out, "table1.md")) as f:
             cells = table1_cells(f.read())
         columns = {"reward": "mean_return", "stable": "stable_fraction"}
-        labels = {"RQF": "RQF (ours, 2 seeds)", "IQF": "IQF (ours, 1 seed)"}
+        seeds_label = {"RQF": "RQF (ours, 2 seeds)", "IQF": "IQF (ours, 1 seed)"}
+        # Reading (a): eval.csv's team return; (b): times the 4 agents (learner.csv's c_0..c_3); the stable
+        # fraction is one value for both readings, printed in both rows.
+        readings = {"a": (1, "reading (a): the team scalar per episode"),
+                    "b": (4, "reading (b): summed over the 4 agents (×4)")}
         for algorithm, seeds in (("RQF", (1, 2)), ("IQF", (1,))):
             for phase_index, phase in ((0, "before"), (1, "after")):
                 for metric, column in columns.items():
-                    values = []
-                    for seed in seeds:
-                        tests = [r for r in eval_rows(self.run_dir(algorithm, seed))
-                                 if r["final_test"] == "1" and int(r["phase"]) == phase_index]
-                        self.assertEqual(len(tests), 1, f"{algorithm} seed {seed} {phase}: one final test")
-                        values.append(float(tests[0][column]))
-                    row = table[(algorithm, phase, metric)]
-                    printed = cells[labels[algorithm]][TABLE1_COLUMNS[(phase, metric)]]
-                    mean = sum(values) / len(values)
-                    self.assertAlmostEqual(float(row["mean"]), mean, places=6)
-                    self.assertEqual(int(row["n_seeds"]), len(seeds))
-                    if len(seeds) == 2:
+                    for reading, (factor, label) in readings.items():
+                        scale = factor if metric == "reward" else 1
+                        values = []
+                        for seed in seeds:
+                            tests = [r for r in eval_rows(self.run_dir(algorithm, seed))
+                                     if r["final_test"] == "1" and int(r["phase"]) == phase_index]
+                            self.assertEqual(len(tests), 1, f"{algorithm} seed {seed} {phase}: one final test")
+                            values.append(scale * float(tests[0][column]))
+                        row = table[(algorithm, phase, metric, reading if metric == "reward" else "a and b")]
+                        printed = cells[f"{seeds_label[algorithm]}, {label}"][TABLE1_COLUMNS[(phase, metric)]]
+                        mean = sum(values) / len(values)
+                        self.assertAlmostEqual(float(row["mean"]), mean, places=6)
+                        self.assertEqual(int(row["n_seeds"]), len(seeds))
+                        if len(seeds) == 1:
+                            self.assertEqual(row["ci95"], "")
+                            self.assertEqual(printed, f"{mean:.2f} (1 seed, no CI)")
+                            continue
                         sd = math.sqrt(sum((v - mean) ** 2 for v in values) / 1)
                         ci = T975_DOF1 * sd / math.sqrt(2)
                         self.assertAlmostEqual(float(row["ci95"]), ci, delta=1e-4 * max(1.0, ci))
                         # The Markdown rounds to 2 decimals; T975_DOF1 has 6 digits, so compare the printed
                         # interval within that precision rather than as a string (311.525 rounds either way).
-                        interval = re.fullmatch(r"(-?[0-9.]+) ± ([0-9.]+)", printed)
-                        self.assertIsNotNone(interval, f"{algorithm} {phase} {metric}: {printed!r}")
-                        self.assertAlmostEqual(float(interval.group(1)), mean, delta=0.006 + 1e-6 * abs(mean))
-                        self.assertAlmostEqual(float(interval.group(2)), ci, delta=0.006 + 1e-4 * ci)
-                    else:
-                        self.assertEqual(row["ci95"], "")
-                        self.assertEqual(printed, f"{mean:.2f} (1 seed, no CI)")
+                        if metric == "reward":
+                            interval = re.fullmatch(r"(-?[0-9.]+) ± ([0-9.]+)", printed)
+                            self.assertIsNotNone(interval, f"{algorithm} {phase} {metric}: {printed!r}")
+                            self.assertAlmostEqual(float(interval.group(1)), mean, delta=0.006 + 1e-6 * abs(mean))
+                            self.assertAlmostEqual(float(interval.group(2)), ci, delta=0.006 + 1e-4 * ci)
+                        else:  # a fraction: the t interval clipped to [0, 1], as "mean [low, high]"
+                            interval = re.fullmatch(r"([0-9.]+) \[([0-9.]+), ([0-9.]+)\]", printed)
+                            self.assertIsNotNone(interval, f"{algorithm} {phase} {metric}: {printed!r}")
+                            self.assertAlmostEqual(float(interval.group(1)), mean, delta=0.006)
+                            self.assertAlmostEqual(float(interval.group(2)), max(0.0, mean - ci), delta=0.006)
+                            self.assertAlmostEqual(float(interval.group(3)), min(1.0, mean + ci), delta=0.006)
 
     def test_the_claims_pair_the_seeds_both_groups_have(self):
         with open(os.path.join(self.out, "claims.csv"), newline="") as f:
-            rows = {(r["comparison"], r["phase"], r["metric"]): r for r in csv.DictReader(f)}
+            rows = {(r["comparison"], r["phase"], r["metric"], r["reading"]): r for r in csv.DictReader(f)}
         for phase_index, phase in ((0, "before"), (1, "after")):
             finals = {}
             for algorithm in ("RQF", "IQF"):
                 [test] = [r for r in eval_rows(self.run_dir(algorithm, 1))
                           if r["final_test"] == "1" and int(r["phase"]) == phase_index]
                 finals[algorithm] = float(test["mean_return"])
-            row = rows[("RQF-IQF", phase, "reward")]
-            self.assertEqual(row["seeds"], "1")  # IQF ran seed 1 only: RQF's seed 2 has no pair
-            self.assertAlmostEqual(float(row["mean"]), finals["RQF"] - finals["IQF"], places=4)
-            self.assertEqual((row["ci95"], row["verdict"]), ("", "one seed: no interval"))
+            for reading, factor in (("a", 1), ("b", 4)):
+                row = rows[("RQF-IQF", phase, "reward", reading)]
+                self.assertEqual(row["seeds"], "1")  # IQF ran seed 1 only: RQF's seed 2 has no pair
+                self.assertAlmostEqual(float(row["mean"]), factor * (finals["RQF"] - finals["IQF"]), places=4)
+                self.assertEqual((row["ci95"], row["verdict"]), ("", "one seed: no interval"))
 
     def test_table_carries_the_papers_numbers(self):
         with open(os.path.join(self.out, "table1.md")) as f:

@@ -97,8 +97,9 @@ class StrengthTableTest(unittest.TestCase):
         self.assertAlmostEqual(float(rows[0]["final_return"]), 150.0)
         self.assertAlmostEqual(float(rows[0]["greedy_return"]), 80.0)  # the final test is not a periodic round
         self.assertEqual(rows[2]["final_stable"], "nan")  # the IQF run had no final test
-        # Returns 150 and 130: mean 140, half-width 12.706 * 14.142 / 1.4142 = 127.1; stable 0.85 ± 0.64.
-        self.assertIn("| 0.85 ± 0.64 | 140.0 ± 127.1 |", md)
+        # Returns 150 and 130: mean 140, half-width 12.706 * 14.142 / 1.4142 = 127.1; stable 0.85 ± 0.64, whose t
+        # interval [0.21, 1.49] is clipped at 1: a stable fraction is not above 1.
+        self.assertIn("| 0.85 [0.21, 1.00] | 140.0 ± 127.1 |", md)
         self.assertTrue(md.rstrip().splitlines()[-1].endswith("| – | – |"), md)
 
     def test_up_to_an_episode_reads_the_run_as_if_it_had_stopped_there(self):
