@@ -143,16 +143,15 @@ void LearnerEngine::RefreshUpdateGraphLocked() {
   }
   for (const auto& [agent, malfunction] : schedule_.malfunctions()) {
     if (agent < 0 || agent >= options_.shape.num_agents) continue;
-    AppliedActionRule& rule = applied_rules_[size_t(agent)];
     if (malfunction.mode() == config::MalfunctionConfig::ZERO_ACTION) {
-      rule = {.on = true, .zero_recorded_action = true, .from_index = 0};
+      zero_action_agents_.insert(agent);
     } else if (malfunction.mode() == config::MalfunctionConfig::LOCKED_JOINT) {
       const int64_t since = locked_since_.try_emplace(agent, replay_.inserted()).first->second;
-      rule = {.on = true, .zero_recorded_action = false, .from_index = since};
+      applied_rules_[size_t(agent)] = {.on = true, .zero_recorded_action = false, .from_index = since};
     }
   }
-  // A detected agent's mode is not known: its zeroed transitions are the ones the data show.
-  for (int agent : detected_agents_) {
+  // Zeroed transitions are the ones the data show, whatever the mode in force now (a detected agent's is unknown).
+  for (int agent : zero_action_agents_) {
     AppliedActionRule& rule = applied_rules_[size_t(agent)];
     if (!rule.on) rule = {.on = true, .zero_recorded_action = true, .from_index = 0};
   }
@@ -314,10 +313,9 @@ void LearnerEngine::ApplyDetectionLocked(const MalfunctionWatch::GraphSwitch& gr
                row.true_agent.empty() ? " (no malfunction is scheduled)"
                                       : " (scheduled: agent " + row.true_agent + " " + row.true_mode + ")");
   schedule_.ReplaceGraph(graph_switch.graph);
-  RefreshUpdateGraphLocked();
   ++detections_;
   last_detected_agent_ = d.agent;
-  if (d.agent >= 0 && d.agent < options_.shape.num_agents) detected_agents_.insert(d.agent);
+  if (d.agent >= 0 && d.agent < options_.shape.num_agents) zero_action_agents_.insert(d.agent);
   RefreshUpdateGraphLocked();
   if (metrics_) ReportMetricsError(metrics_->AppendDetection(row));
 }
@@ -408,10 +406,7 @@ std::string LearnerEngine::ApplyRequestLocked(const OperatorRequest& request) {
     case OperatorRequest::Kind::kRepair:
       schedule_.ChangeMalfunction(request.malfunction);
       // A repaired leg may break again, and the detector may name it again.
-      if (request.kind == OperatorRequest::Kind::kRepair) {
-        if (watch_) watch_->Readmit(request.malfunction.agent());
-        detected_agents_.erase(request.malfunction.agent());
-      }
+      if (request.kind == OperatorRequest::Kind::kRepair && watch_) watch_->Readmit(request.malfunction.agent());
       RefreshUpdateGraphLocked();
       ActivateEvalLocked();
       return request.Describe() + fmt::format(" (phase {} begins; actors apply it from their next episode)",
@@ -952,7 +947,7 @@ Status LearnerEngine::FillCheckpoint(checkpoint::Checkpoint* checkpoint, learner
     sidecar.set_limiter_updates(limiter_.updates());
     for (const auto& [version, episodes] : version_episodes_) (*sidecar.mutable_version_episodes())[version] = episodes;
     for (const auto& [agent, since] : locked_since_) (*sidecar.mutable_locked_since())[agent] = since;
-    for (int agent : detected_agents_) sidecar.add_detected_agents(agent);
+    for (int agent : zero_action_agents_) sidecar.add_zero_action_agents(agent);
     if (metrics_) RQF_RETURN_IF_ERROR(metrics_->Flush());
   }
   team_learner_.Encode(&ckpt);
@@ -975,6 +970,12 @@ Status LearnerEngine::SavePolicyOf(const std::filesystem::path& policy_file, con
     // The prediction networks of the published version `weights` (the tested policy); the rest as now.
     ckpt.set_weights_version(weights->version());
     ckpt.mutable_counters()->set_updates(int64_t(weights->update_count()));
+    {
+      // The training episodes when that version was published (eval.csv's weights_episode), not now's.
+      std::lock_guard<std::mutex> lock(mu_);
+      auto published = version_episodes_.find(weights->version());
+      if (published != version_episodes_.end()) ckpt.mutable_counters()->set_global_episodes(published->second);
+    }
     for (int j = 0; j < ckpt.agents_size(); ++j) {
       const std::vector<float>& values = weights->agents()[j].values();
       auto* prediction = ckpt.mutable_agents(j)->mutable_prediction();
@@ -1125,9 +1126,9 @@ Status LearnerEngine::Restore(const std::filesystem::path& checkpoint_file) {
   // A replay that refills from empty holds only transitions from after a lock already in force.
   locked_since_.clear();
   for (const auto& [agent, since] : sidecar.locked_since()) locked_since_[agent] = with_replay ? since : 0;
-  detected_agents_.clear();
-  for (int agent : sidecar.detected_agents()) {
-    if (agent >= 0 && agent < options_.shape.num_agents) detected_agents_.insert(agent);
+  zero_action_agents_.clear();
+  for (int agent : sidecar.zero_action_agents()) {
+    if (agent >= 0 && agent < options_.shape.num_agents) zero_action_agents_.insert(agent);
   }
   RefreshUpdateGraphLocked();
   window_ = Window{};

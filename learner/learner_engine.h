@@ -330,7 +330,10 @@ class LearnerEngine {
   std::unique_ptr<MalfunctionWatch> watch_;  // with `detection` enabled; thread-safe itself
   int64_t detections_ = 0;                   // graph switches the watch caused (StatusJson)
   int last_detected_agent_ = -1;
-  std::set<int> detected_agents_;  // named by the detector and not repaired since (APPLIED holds them broken)
+  // learner.malfunctioned_agent_target APPLIED: the agents whose zeroed transitions bootstrap at the applied action
+  // -- every agent the learner has held broken under ZERO_ACTION or the detector has named, kept after a repair
+  // (the zero test is exact: a recorded zero action is one the broken leg's actor applied).
+  std::set<int> zero_action_agents_;
   // learner.malfunctioned_agent_target APPLIED: per LOCKED_JOINT agent in force, the replay's all-time insert
   // count when the learner began to hold it (its transitions from then on bootstrap at the applied action).
   std::map<int, int64_t> locked_since_;

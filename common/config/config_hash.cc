@@ -18,9 +18,24 @@ uint64_t Fnv1a64(std::string_view bytes) {
   return hash;
 }
 
+namespace {
+
+// Fields added after runs and recordings of this project existed are hashed only when they are set to something
+// other than their default: a config that does not use such a field keeps the hash it had, so that its
+// checkpoints still resume and its recordings (tests/fixtures/) still replay.
+void ClearLateFieldsAtTheirDefault(config::RunConfig* config) {
+  config::LearnerConfig& learner = *config->mutable_learner();
+  if (learner.malfunctioned_agent_target() == config::LearnerConfig::MalfunctionedAgent::MAX) {
+    learner.clear_malfunctioned_agent_target();
+  }
+}
+
+}  // namespace
+
 uint64_t ConfigHash(const config::RunConfig& config) {
   config::RunConfig resolved = config;
   ResolveDefaults(&resolved);
+  ClearLateFieldsAtTheirDefault(&resolved);
   std::string bytes;
   {
     google::protobuf::io::StringOutputStream output(&bytes);

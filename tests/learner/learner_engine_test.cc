@@ -390,6 +390,7 @@ TEST(LearnerEngineTest, ThePhasePolicyFileIsTheVersionItsFinalTestIsPinnedToWhat
   checkpoint::Checkpoint policy;
   ASSERT_TRUE(ReadProtoFile(policy_file, &policy).ok());
   EXPECT_EQ(policy.weights_version(), test.pinned_version());
+  EXPECT_EQ(policy.counters().global_episodes(), 0) << "version 2 was published before the 5 episodes";
   EXPECT_FALSE(std::equal(policy.agents(0).prediction().begin(), policy.agents(0).prediction().end(),
                           v3->agents()[0].values().begin()));
 
@@ -402,6 +403,7 @@ TEST(LearnerEngineTest, ThePhasePolicyFileIsTheVersionItsFinalTestIsPinnedToWhat
   ASSERT_TRUE(engine->MaybeCheckpoint().ok());
   ASSERT_TRUE(ReadProtoFile(policy_file, &policy).ok());
   EXPECT_EQ(policy.weights_version(), 3u);
+  EXPECT_EQ(policy.counters().global_episodes(), 5) << "version 3 was published after them";
   for (int j = 0; j < policy.agents_size(); ++j) {
     EXPECT_TRUE(std::equal(policy.agents(j).prediction().begin(), policy.agents(j).prediction().end(),
                            v3->agents()[j].values().begin()))

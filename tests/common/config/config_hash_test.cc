@@ -3,6 +3,8 @@
 #include "common/config/config_hash.h"
 
 #include <gmock/gmock.h>
+#include <google/protobuf/io/coded_stream.h>
+#include <google/protobuf/io/zero_copy_stream_impl_lite.h>
 #include <gtest/gtest.h>
 
 #include "common/config/config_defaults.h"
@@ -92,6 +94,23 @@ TEST(ConfigHashTest, WritingADefaultExplicitlyDoesNotChangeTheHash) {
   EXPECT_EQ(ConfigHash(Parse("")), ConfigHash(Parse("network { hidden_sizes: [256, 256, 256] }")));
 }
 
+TEST(ConfigHashTest, AFieldAddedLaterLeavesTheHashOfAConfigThatKeepsItsDefault) {
+  // What the hash of a config without the field was before the field existed: serialised without it.
+  config::RunConfig resolved = Parse("");
+  ResolveDefaults(&resolved);
+  resolved.mutable_learner()->clear_malfunctioned_agent_target();
+  std::string bytes;
+  {
+    google::protobuf::io::StringOutputStream output(&bytes);
+    google::protobuf::io::CodedOutputStream coded(&output);
+    coded.SetSerializationDeterministic(true);
+    resolved.SerializeToCodedStream(&coded);
+  }
+  EXPECT_EQ(ConfigHash(Parse("")), Fnv1a64(bytes));
+  EXPECT_EQ(ConfigHash(Parse("learner { malfunctioned_agent_target: MAX }")), Fnv1a64(bytes));
+  EXPECT_NE(ConfigHash(Parse("learner { malfunctioned_agent_target: APPLIED }")), Fnv1a64(bytes));
+}
+
 TEST(ConfigHashTest, HashIsStableAcrossLoadSaveLoad) {
   config::RunConfig config = Parse(
       "run { name: \"h\" seed: 42 } learner { learning_rate: 0.00012345678901234 tau: 0.3 } "
@@ -113,7 +132,7 @@ TEST(ConfigHashTest, ChangingAnyFieldChangesTheHash) {
        {"learner.tau=0.02", "learner.algorithm=IQF", "run.seed=2", "run.name=other",
         "network.hidden_sizes=[256,256]", "env.ctrl_cost_weight=0.25", "transport.domain_id=3",
         "learner.lockstep=true", "schedule.event=[{at_episode: 1 graph {preset: IDENTITY}}]",
-        "action_maximizer.exact_quadratic={}"}) {
+        "action_maximizer.exact_quadratic={}", "learner.malfunctioned_agent_target=APPLIED"}) {
     config::RunConfig changed;
     ASSERT_TRUE(ApplyConfigOverride(assignment, &changed).ok()) << assignment;
     EXPECT_NE(ConfigHash(changed), base) << assignment;
