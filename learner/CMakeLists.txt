@@ -19,6 +19,11 @@ target_include_directories(rqf_learner_state PUBLIC ${PROJECT_BINARY_DIR})
 target_link_libraries(rqf_learner_state PUBLIC protobuf::libprotobuf)
 target_compile_options(rqf_learner_state PRIVATE -Wno-extra -Wno-unused-parameter)
 
+# rqf_run_identity: a run directory's id and where a new run goes (learner/run_identity.h), for every entry point
+# (rqf-learner, rqf-launch, rqf-train) without the engine.
+add_library(rqf_run_identity STATIC run_identity.cc)
+target_link_libraries(rqf_run_identity PUBLIC rqf_atomic_file)
+
 add_library(rqf_learner_engine STATIC
   actor_ledger.cc
   checksummed_file.cc
@@ -35,13 +40,12 @@ add_library(rqf_learner_engine STATIC
   log_throttle.cc
   replay_snapshot.cc
   round_statistics.cc
-  run_identity.cc
   sample_validator.cc
   team_learner.cc
   weights_hash.cc
 )
 target_link_libraries(rqf_learner_engine PUBLIC rqf_learner_core rqf_learner_state rqf_config rqf_config_specs rqf_schemas rqf_idl
-                      rqf_atomic_file spdlog::spdlog)
+                      rqf_atomic_file rqf_run_identity spdlog::spdlog)
 # zlib's crc32() checksums the checkpoint files (learner/checksummed_file.h).
 find_package(ZLIB REQUIRED)
 target_link_libraries(rqf_learner_engine PRIVATE ZLIB::ZLIB)

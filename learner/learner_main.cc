@@ -25,6 +25,7 @@
 #include <fmt/core.h>
 
 #include "common/config/config_flags.h"
+#include "common/process/log_level_flag.h"
 #include "common/thread_pool.h"
 #include "common/config/config_hash.h"
 #include "common/config/config_loader.h"
@@ -97,6 +98,7 @@ void PrintFinalLine(const rqf::LearnerProcessSummary& s, uint64_t weights_hash) 
 rqf::Status RunLearner(const Flags& flags, const CLI::App& app) {
   // The config: --config, or on --resume without it, the run directory's resolved config.
   rqf::ConfigFlags config_flags = flags.config;
+  if (flags.resume && !flags.run_dir.empty()) RQF_RETURN_IF_ERROR(rqf::CheckHoldsARun(flags.run_dir));
   if (config_flags.config_path.empty()) {
     if (!flags.resume || flags.run_dir.empty()) {
       return rqf::InvalidArgumentError("--config is required (or --resume with --run-dir)");
@@ -104,8 +106,16 @@ rqf::Status RunLearner(const Flags& flags, const CLI::App& app) {
     config_flags.config_path = (std::filesystem::path(flags.run_dir) / rqf::kResolvedConfigFileName).string();
   }
   RQF_ASSIGN_OR_RETURN(const rqf::config::RunConfig config, rqf::LoadConfigFromFlags(config_flags));
-  const std::filesystem::path run_dir =
-      flags.run_dir.empty() ? rqf::RunDirectory(config) : std::filesystem::path(flags.run_dir);
+  // A new run never goes over another (learner/run_identity.h: the same rule as rqf-launch's and rqf-train's).
+  std::filesystem::path run_dir = flags.run_dir;
+  if (flags.resume && run_dir.empty()) run_dir = rqf::RunDirectory(config);
+  if (!flags.resume) {
+    const std::filesystem::path base = rqf::RunDirectory(config);
+    RQF_ASSIGN_OR_RETURN(run_dir, rqf::NewRunDirectory(base, flags.run_dir));
+    if (flags.run_dir.empty() && run_dir != base) {
+      spdlog::info("rqf-learner: {} holds an earlier run; this one goes to {}", base.string(), run_dir.string());
+    }
+  }
 
   if (flags.resume && rqf::RunIsComplete(run_dir)) {
     // Nothing to redo: the final checkpoint, the CSVs and the policies stay as the run left them.
@@ -120,7 +130,7 @@ rqf::Status RunLearner(const Flags& flags, const CLI::App& app) {
     if (!stored.ok()) return stored.status().Annotate("--resume " + run_dir.string());
     run_id = *stored;
   } else {
-    if (stored.ok()) {
+    if (stored.ok()) {  // written since NewRunDirectory looked
       return rqf::InvalidArgumentError("run directory " + run_dir.string() + " already holds run '" +
                                        *stored + "': pass --resume to continue it, or another --run-dir");
     }
@@ -235,9 +245,7 @@ int main(int argc, char** argv) {
       "--resume", flags.resume,
       "Continue the run in the run directory from its latest checkpoint (same run id; --config may be "
       "left out, the run directory's config.textproto is used)");
-  app.add_option("--log-level", flags.log_level, "trace, debug, info, warn, error, critical or off")
-      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}))
-      ->capture_default_str();
+  rqf::AddLogLevelFlag(app, &flags.log_level);
   app.add_option("--update-threads", flags.update_threads,
                  "Threads of the update, the agents in parallel (default: this machine's hardware threads)")
       ->check(CLI::Range(1, 64))

@@ -55,4 +55,41 @@ Status WriteRunId(const std::filesystem::path& run_dir, std::string_view run_id)
   return WriteFileAtomically(run_dir / kRunIdFileName, text);
 }
 
+StatusOr<std::filesystem::path> NewRunDirectory(const std::filesystem::path& default_dir,
+                                                const std::filesystem::path& asked) {
+  std::error_code ec;
+  if (!asked.empty()) {
+    if (std::filesystem::exists(asked, ec) && !std::filesystem::is_directory(asked, ec)) {
+      return InvalidArgumentError("--run-dir " + asked.string() + " is a file, not a directory");
+    }
+    StatusOr<std::string> stored = ReadRunId(asked);
+    if (stored.ok()) {
+      return InvalidArgumentError("run directory " + asked.string() + " already holds run '" + *stored +
+                                  "': pass --resume to continue it, or another --run-dir");
+    }
+    if (stored.status().code() != StatusCode::kNotFound) return stored.status();
+    return asked;
+  }
+  std::filesystem::path dir = default_dir;
+  for (int n = 2; std::filesystem::exists(dir / kRunIdFileName, ec) ||
+                  (std::filesystem::exists(dir, ec) && !std::filesystem::is_directory(dir, ec));
+       ++n) {
+    dir = default_dir.string() + "-" + std::to_string(n);
+  }
+  return dir;
+}
+
+Status CheckHoldsARun(const std::filesystem::path& run_dir) {
+  std::error_code ec;
+  if (!std::filesystem::is_directory(run_dir, ec)) {
+    return InvalidArgumentError("--resume: " + run_dir.string() + " is not a run directory (no such folder)");
+  }
+  StatusOr<std::string> stored = ReadRunId(run_dir);
+  if (stored.status().code() == StatusCode::kNotFound) {
+    return InvalidArgumentError("--resume: " + run_dir.string() + " holds no run (no " + std::string(kRunIdFileName) +
+                                " file): start a new run with --config instead");
+  }
+  return stored.status();
+}
+
 }  // namespace rqf

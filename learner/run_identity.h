@@ -33,4 +33,15 @@ StatusOr<std::string> ReadRunId(const std::filesystem::path& run_dir);
 // Stores `run_id` in `run_dir` atomically. REQUIRES: `run_dir` exists.
 Status WriteRunId(const std::filesystem::path& run_dir, std::string_view run_id);
 
+// For --resume: kInvalidArgument naming `run_dir` if it holds no run (no run id file: not a run directory, or one
+// whose learner never started), so that the message is about the folder, not about a config file it lacks.
+Status CheckHoldsARun(const std::filesystem::path& run_dir);
+
+// Where a NEW run goes, the same for every entry point (rqf-launch, rqf-learner, rqf-train), so that no run is
+// written over another: `asked` (--run-dir) if given, refused (kInvalidArgument) when it holds a run already;
+// else `default_dir` (the config's run.root_dir/run.name), or -- when that holds a run -- the first free
+// "<default_dir>-2", "-3", ... . A directory "holds a run" when it has a run id file.
+StatusOr<std::filesystem::path> NewRunDirectory(const std::filesystem::path& default_dir,
+                                                const std::filesystem::path& asked);
+
 }  // namespace rqf

@@ -28,6 +28,7 @@ target_compile_definitions(learner_process_test PRIVATE RQF_LEARNER_BINARY="$<TA
                            RQF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(learner_process_test rqf-learner)
 rqf_add_test(NAME checksummed_file_test SOURCES checksummed_file_test.cc LIBS rqf_learner_engine LABELS unit TIMEOUT 60)
+rqf_add_test(NAME run_identity_test SOURCES run_identity_test.cc LIBS rqf_learner_engine LABELS unit TIMEOUT 60)
 rqf_add_test(NAME learner_resume_fallback_test SOURCES learner_resume_fallback_test.cc LIBS rqf_learner_engine
              LABELS unit TIMEOUT 120)
 rqf_add_test(NAME team_learner_test SOURCES team_learner_test.cc LIBS rqf_learner_engine LABELS unit)

@@ -21,6 +21,7 @@
 #include <CLI/CLI.hpp>
 
 #include "common/config/config_flags.h"
+#include "common/process/log_level_flag.h"
 #include "common/thread_pool.h"
 #include "common/config/config_loader.h"
 #include "common/process/executable_dir.h"
@@ -82,23 +83,11 @@ std::vector<std::string> GivenDdsFlags(const CLI::App& app, const rqf::transport
   return flags;
 }
 
-// A new run's directory: the one asked for, else the config's default, or -- when that one holds an earlier
-// run -- the first free "<default>-2", "<default>-3", ... so that running the same command twice works.
-std::filesystem::path NewRunDirectory(const rqf::config::RunConfig& config, const std::string& asked) {
-  if (!asked.empty()) return asked;
-  const std::filesystem::path base = rqf::RunDirectory(config);
-  std::filesystem::path dir = base;
-  for (int n = 2; std::filesystem::exists(dir / rqf::kRunIdFileName); ++n) {
-    dir = base.string() + "-" + std::to_string(n);
-  }
-  if (dir != base) spdlog::info("rqf-launch: {} holds an earlier run; this one goes to {}", base.string(), dir.string());
-  return dir;
-}
-
 rqf::Status RunLaunch(const Flags& flags, const CLI::App& app, rqf::LaunchSummary* summary) {
   rqf::ConfigFlags config_flags = flags.config;
   if (flags.resume) {
     if (flags.run_dir.empty()) return rqf::InvalidArgumentError("--resume needs --run-dir");
+    RQF_RETURN_IF_ERROR(rqf::CheckHoldsARun(flags.run_dir));
     if (!config_flags.config_path.empty() || !config_flags.overrides.empty()) {
       return rqf::InvalidArgumentError("--resume continues the run directory's config: leave out --config and --set");
     }
@@ -122,7 +111,15 @@ rqf::Status RunLaunch(const Flags& flags, const CLI::App& app, rqf::LaunchSummar
   options.actor_binary = flags.actor_binary;
   options.config_path = config_flags.config_path;
   options.config_overrides = config_flags.overrides;
-  options.run_dir = flags.resume ? std::filesystem::path(flags.run_dir) : NewRunDirectory(config, flags.run_dir);
+  if (flags.resume) {
+    options.run_dir = flags.run_dir;
+  } else {
+    const std::filesystem::path base = rqf::RunDirectory(config);
+    RQF_ASSIGN_OR_RETURN(options.run_dir, rqf::NewRunDirectory(base, flags.run_dir));
+    if (flags.run_dir.empty() && options.run_dir != base) {
+      spdlog::info("rqf-launch: {} holds an earlier run; this one goes to {}", base.string(), options.run_dir.string());
+    }
+  }
   options.resume = flags.resume;
   options.dds_flags = GivenDdsFlags(app, flags.dds);
   options.log_level = flags.log_level;
@@ -204,9 +201,7 @@ int main(int argc, char** argv) {
   app.add_flag("--resume", flags.resume, "Continue the run in --run-dir from its newest checkpoint");
   app.add_option("--learner-bin", flags.learner_binary, "The rqf-learner executable")->capture_default_str();
   app.add_option("--actor-bin", flags.actor_binary, "The rqf-actor executable")->capture_default_str();
-  app.add_option("--log-level", flags.log_level, "trace, debug, info, warn, error, critical or off (all processes)")
-      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}))
-      ->capture_default_str();
+  rqf::AddLogLevelFlag(app, &flags.log_level, "trace, debug, info, warn, error, critical or off (all processes)");
   app.add_option("--max-restarts", flags.max_restarts, "Restarts of one actor before the run is given up")
       ->check(CLI::Range(0, 1000))
       ->capture_default_str();

@@ -75,7 +75,12 @@ StatusOr<InProcessResult> RunInProcess(const config::RunConfig& config, const In
                                        const std::atomic<bool>* cancel) {
   const auto started = std::chrono::steady_clock::now();
   InProcessResult result;
-  result.run_dir = options.run_dir.empty() ? RunDirectory(config) : options.run_dir;
+  // A new run never goes over another (learner/run_identity.h: the same rule as rqf-launch's and rqf-learner's).
+  RQF_ASSIGN_OR_RETURN(result.run_dir, NewRunDirectory(RunDirectory(config), options.run_dir));
+  if (options.run_dir.empty() && result.run_dir != RunDirectory(config)) {
+    spdlog::info("rqf-train: {} holds an earlier run; this one goes to {}", RunDirectory(config).string(),
+                 result.run_dir.string());
+  }
   RQF_RETURN_IF_ERROR(WriteResolvedConfig(config, result.run_dir));
 
   LearnerEngineOptions engine_options;

@@ -175,5 +175,42 @@ TEST(InProcessRunTest, SmokeRunCompletesWithAgreeingCountersEvalRoundsAndTheSwit
   std::filesystem::remove_all(root);
 }
 
+TEST(InProcessRunTest, ASecondRunOfTheSameConfigGoesToANewFolderAndLeavesTheFirstAsItWas) {
+  // The README's commands: rqf-launch and then rqf-train of one config, both defaulting to run.root_dir/run.name.
+  const std::filesystem::path root =
+      std::filesystem::temp_directory_path() / ("rqf_in_process_twice_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(root);
+  config::RunConfig config = SmallSmokeConfig(root);
+  config.set_total_training_episodes(6);
+  config.mutable_schedule()->Clear();
+  config.mutable_evaluation()->set_final_test_episodes(0);
+  InProcessOptions options;
+  options.time_limit = std::chrono::seconds(120);
+  auto first = RunInProcess(config, options);
+  ASSERT_TRUE(first.ok()) << first.status().ToString();
+  const std::filesystem::path first_dir = first->run_dir;
+  const auto first_train = ReadCsv(first_dir / "train.csv");
+  std::ifstream first_id_file(first_dir / "run_id");
+  std::string first_id;
+  std::getline(first_id_file, first_id);
+
+  auto second = RunInProcess(config, options);
+  ASSERT_TRUE(second.ok()) << second.status().ToString();
+  EXPECT_EQ(second->run_dir, first_dir.string() + "-2");
+  EXPECT_EQ(ReadCsv(first_dir / "train.csv").size(), first_train.size()) << "the first run's rows are its own";
+  std::ifstream again(first_dir / "run_id");
+  std::string id_after;
+  std::getline(again, id_after);
+  EXPECT_EQ(id_after, first_id);
+
+  // An explicit folder that holds a run is refused, not written over.
+  options.run_dir = first_dir;
+  auto third = RunInProcess(config, options);
+  ASSERT_FALSE(third.ok());
+  EXPECT_EQ(third.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(ReadCsv(first_dir / "train.csv").size(), first_train.size());
+  std::filesystem::remove_all(root);
+}
+
 }  // namespace
 }  // namespace rqf
