@@ -38,3 +38,14 @@ install(FILES ${PROJECT_BINARY_DIR}/rqfConfig.cmake ${PROJECT_BINARY_DIR}/rqfCon
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/configs/ DESTINATION ${CMAKE_INSTALL_DATADIR}/rqf/configs)
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/deploy/profiles/ DESTINATION ${CMAKE_INSTALL_DATADIR}/rqf/profiles)
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/actor/assets/ DESTINATION ${CMAKE_INSTALL_DATADIR}/rqf/assets)
+
+# Multi-host deployment: the discovery server's wrapper into libexec/rqf/, and the systemd units with this prefix's
+# paths written in (at install time: cmake/RqfInstallUnits.cmake) into share/rqf/systemd/.
+install(PROGRAMS ${PROJECT_SOURCE_DIR}/deploy/run-discovery-server.sh DESTINATION ${CMAKE_INSTALL_LIBEXECDIR}/rqf)
+install(CODE "
+  set(RQF_SOURCE_DIR \"${PROJECT_SOURCE_DIR}\")
+  set(RQF_REL_BINDIR \"${CMAKE_INSTALL_BINDIR}\")
+  set(RQF_REL_LIBEXECDIR \"${CMAKE_INSTALL_LIBEXECDIR}\")
+  set(RQF_REL_DATADIR \"${CMAKE_INSTALL_DATADIR}\")
+  include(\"${PROJECT_SOURCE_DIR}/cmake/RqfInstallUnits.cmake\")
+")

@@ -18,6 +18,25 @@ for f in bin/rqf-launch bin/rqf-learner bin/rqf-actor bin/rqf-train bin/rqf-ctl 
 done
 echo "installed: bin, lib/cmake/rqf, include/rqf, share/rqf"
 
+# The multi-host deployment: the discovery server's wrapper and the systemd units, which name this prefix's
+# programs (not a path of another prefix).
+[ -x "$prefix/libexec/rqf/run-discovery-server.sh" ] || { echo "not installed: libexec/rqf/run-discovery-server.sh"; exit 1; }
+for unit in rqf-learner.service rqf-actor@.service rqf-discovery.service rqf.env.example; do
+  [ -f "$prefix/share/rqf/systemd/$unit" ] || { echo "not installed: share/rqf/systemd/$unit"; exit 1; }
+  if grep -n '@RQF_\|/usr/local' "$prefix/share/rqf/systemd/$unit"; then
+    echo "share/rqf/systemd/$unit names a path that is not this prefix's"; exit 1
+  fi
+done
+grep -q "exec $prefix/bin/rqf-learner " "$prefix/share/rqf/systemd/rqf-learner.service" ||
+  { echo "rqf-learner.service does not start $prefix/bin/rqf-learner"; exit 1; }
+grep -q "exec $prefix/bin/rqf-actor " "$prefix/share/rqf/systemd/rqf-actor@.service" ||
+  { echo "rqf-actor@.service does not start $prefix/bin/rqf-actor"; exit 1; }
+grep -q "^ExecStart=$prefix/libexec/rqf/run-discovery-server.sh " "$prefix/share/rqf/systemd/rqf-discovery.service" ||
+  { echo "rqf-discovery.service does not start $prefix/libexec/rqf/run-discovery-server.sh"; exit 1; }
+grep -q "^RQF_DDS_PROFILES_DIR=$prefix/share/rqf/profiles$" "$prefix/share/rqf/systemd/rqf.env.example" ||
+  { echo "rqf.env.example does not name $prefix/share/rqf/profiles"; exit 1; }
+echo "installed: libexec/rqf/run-discovery-server.sh and share/rqf/systemd/ with this prefix's paths"
+
 # A project of the user's own, against the installed package only.
 cmake -S "$source_dir/tests/build/consumer" -B "$work/consumer" -DCMAKE_PREFIX_PATH="$prefix" \
   -DCMAKE_BUILD_TYPE=Release > "$work/consumer-configure.log" 2>&1 ||
