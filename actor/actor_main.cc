@@ -25,6 +25,7 @@
 #include "common/config/config_flags.h"
 #include "common/config/config_loader.h"
 #include "common/process/json_line.h"
+#include "common/process/log_level_flag.h"
 #include "common/process/logging.h"
 #include "common/process/stop_signal.h"
 #include "common/status.h"
@@ -144,9 +145,7 @@ int main(int argc, char** argv) {
                  "Give up (exit 1) if no learner is heard within this many seconds; 0 = wait forever")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
-  app.add_option("--log-level", flags.log_level, "trace, debug, info, warn, error, critical or off")
-      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}))
-      ->capture_default_str();
+  rqf::AddLogLevelFlag(app, &flags.log_level);
   app.add_option("--log-file", flags.log_file, "Also log to this file (appended)");
   app.add_option("--heartbeat-ms", flags.heartbeat_ms, "A heartbeat on rqf/status this often")
       ->check(CLI::Range(50, 60000))

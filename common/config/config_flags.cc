@@ -13,7 +13,8 @@ void AddConfigFlags(CLI::App& app, ConfigFlags* flags, bool config_required) {
          "Override one config field, path.to.field=value (repeatable; lists as [a,b], messages as {...})")
       ->expected(1)
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll)
-      ->type_name("FIELD=VALUE");
+      ->type_name("FIELD=VALUE")
+      ->default_str("");  // no "=[]" in --help where the app captures every default
 }
 
 StatusOr<config::RunConfig> LoadConfigFromFlags(const ConfigFlags& flags) {

@@ -20,9 +20,13 @@ void AddParticipantFlags(CLI::App* app, ParticipantOptions* options, DdsFlagDefa
       "DDS domain id (0..232); runs in different domains never meet (default: " + domain_default + ")");
   app->add_option("--dds-prefix", options->topic_prefix,
                   "Prefix of every topic name, e.g. rqf/ -> rqf/params (default: " + prefix_default + ")");
+  // With a config its transport.profile applies (local unless it says multihost): $RQF_DDS_PROFILE is read
+  // only where no config or run endpoint names a profile.
+  const std::string profile_default =
+      from_config ? "the config's transport.profile"
+                  : "the profile of --run-dir's learner, else $RQF_DDS_PROFILE, else local";
   app->add_option("--dds-profile", options->profile,
-                  "Transport profile: local, multihost, builtin or an XML file (default $RQF_DDS_PROFILE, "
-                  "else local)");
+                  "Transport profile: local, multihost, builtin or an XML file (default: " + profile_default + ")");
   app->add_option("--dds-profiles-dir", options->profiles_dir,
                   "Folder of the named profiles (default $RQF_DDS_PROFILES_DIR, else deploy/profiles)");
   app->add_option("--discovery-server", options->discovery_server,

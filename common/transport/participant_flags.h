@@ -19,7 +19,8 @@ enum class DdsFlagDefaults {
 // *options (which must outlive the parse):
 //   --dds-domain N          ParticipantOptions::domain_id (default: see `defaults`)
 //   --dds-prefix P          topic_prefix (default: see `defaults`)
-//   --dds-profile NAME|XML  profile (default: $RQF_DDS_PROFILE, else "local")
+//   --dds-profile NAME|XML  profile (default: see `defaults`; $RQF_DDS_PROFILE, else "local", only where
+//                           neither a config nor a run endpoint names one)
 //   --dds-profiles-dir DIR  profiles_dir
 //   --discovery-server IP:PORT  discovery_server (default: $RQF_DISCOVERY_SERVER)
 // The values are checked by ParticipantOptions::Validate() when the participant is created.

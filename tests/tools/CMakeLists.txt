@@ -10,3 +10,13 @@ endforeach()
 if(RQF_BENCHMARKS AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)  # rqf-bench-run's smoke test
   add_subdirectory(bench)
 endif()
+# Every C++ program checks --log-level (tools/, learner/, actor/ alike).
+set(RQF_LOG_LEVEL_BINARIES $<TARGET_FILE:rqf-train>)
+foreach(program rqf-learner rqf-actor rqf-launch rqf-record rqf-replay rqf-ctl rqf-detect-eval rqf-export rqf-render
+        rqf-value-probe)
+  if(TARGET ${program})
+    list(APPEND RQF_LOG_LEVEL_BINARIES $<TARGET_FILE:${program}>)
+  endif()
+endforeach()
+add_test(NAME log_level_test COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/log_level_test.sh ${RQF_LOG_LEVEL_BINARIES})
+set_tests_properties(log_level_test PROPERTIES LABELS unit TIMEOUT 60)

@@ -37,6 +37,7 @@
 #include "common/config/config_flags.h"
 #include "common/config/config_loader.h"
 #include "common/process/json_line.h"
+#include "common/process/log_level_flag.h"
 #include "common/process/logging.h"
 #include "common/transport/heartbeat.h"
 #include "common/transport/participant_config.h"
@@ -252,9 +253,7 @@ int main(int argc, char** argv) {
   app.add_option("--command-id", flags.command_id,
                  "The command's id (default: a new one); the learner applies an id once, so repeating a command with "
                  "its id is safe");
-  app.add_option("--log-level", flags.log_level, "trace, debug, info, warn, error, critical or off")
-      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}))
-      ->capture_default_str();
+  rqf::AddLogLevelFlag(app, &flags.log_level);
   app.require_subcommand(1, 1);
 
   rqf::ctl::CommandArgs& args = flags.command;

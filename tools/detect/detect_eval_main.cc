@@ -29,6 +29,7 @@
 
 #include "actor/acting_policy.h"
 #include "common/atomic_file.h"
+#include "common/process/log_level_flag.h"
 #include "common/process/logging.h"
 #include "actor/actor_worker.h"
 #include "actor/ant_env.h"
@@ -321,9 +322,7 @@ int main(int argc, char** argv) {
   app.add_option("--transitions", o.transitions,
                  "Also write every transition fed to the detectors to this CSV (one row per agent and step; "
                  "each case then runs all its --after episodes)");
-  app.add_option("--log-level", log_level, "trace, debug, info, warn, error, critical or off")
-      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}))
-      ->capture_default_str();
+  rqf::AddLogLevelFlag(app, &log_level);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -35,6 +35,7 @@
 #include "actor/mujoco_handlers.h"
 #include "common/config/learning_specs.h"
 #include "common/learning/td_update.h"
+#include "common/process/log_level_flag.h"
 #include "common/process/logging.h"
 #include "learner/experiment_schedule.h"
 #include "learner/learner_checkpoint.h"
@@ -168,7 +169,7 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 100))
       ->capture_default_str();
   app.add_option("--csv", flags.csv, "Write every compared step as CSV");
-  app.add_option("--log-level", log_level, "trace, debug, info, warn, error, critical or off")->capture_default_str();
+  rqf::AddLogLevelFlag(app, &log_level);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -44,6 +44,7 @@
 #include "common/config/config_hash.h"
 #include "common/config/config_validator.h"
 #include "common/process/json_line.h"
+#include "common/process/log_level_flag.h"
 #include "common/process/logging.h"
 #include "common/process/stop_signal.h"
 #include "common/status.h"
@@ -372,9 +373,7 @@ int main(int argc, char** argv) {
   app.add_option("--update-threads", flags.update_threads, "offline: threads of the update")
       ->check(CLI::Range(1, 64))
       ->capture_default_str();
-  app.add_option("--log-level", flags.log_level, "trace, debug, info, warn, error, critical or off")
-      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}))
-      ->capture_default_str();
+  rqf::AddLogLevelFlag(app, &flags.log_level);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -15,6 +15,7 @@
 #include <CLI/CLI.hpp>
 
 #include "common/config/config_flags.h"
+#include "common/process/log_level_flag.h"
 #include "common/thread_pool.h"
 #include "common/status.h"
 #include "tools/train/in_process_run.h"
@@ -48,8 +49,7 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 64))
       ->capture_default_str();
   std::string log_level = "info";
-  app.add_option("--log-level", log_level, "trace, debug, info, warn, error, critical or off")
-      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}));
+  rqf::AddLogLevelFlag(app, &log_level);
   int time_limit = 0;
   app.add_option("--time-limit", time_limit,
                  "Fail if the run has not finished after this many seconds (0 = none)")

@@ -34,6 +34,16 @@ TEST(ConfigFlagsTest, RepeatedSetFlagsKeepTheirOrder) {
   EXPECT_THAT(config->network().hidden_sizes(), ElementsAre(8, 8));
 }
 
+TEST(ConfigFlagsTest, HelpShowsNoEmptyListAsTheDefaultOfSetWhereEveryDefaultIsCaptured) {
+  CLI::App app("test");
+  app.option_defaults()->always_capture_default();  // as rqf-train does
+  ConfigFlags flags;
+  AddConfigFlags(app, &flags);
+  const std::string help = app.help();
+  EXPECT_THAT(help, HasSubstr("--set FIELD=VALUE"));
+  EXPECT_THAT(help, ::testing::Not(HasSubstr("FIELD=VALUE=[]"))) << help;
+}
+
 TEST(ConfigFlagsTest, MissingConfigFlagIsAUsageError) {
   CLI::App app("test");
   ConfigFlags flags;

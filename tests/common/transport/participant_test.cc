@@ -70,6 +70,22 @@ TEST(ParticipantTest, ProfileComesFromTheEnvironmentWhenNotGiven) {
   EXPECT_EQ(ResolveParticipantOptions(options).profile, "local");
 }
 
+TEST(ParticipantTest, TheProfileFlagsHelpNamesTheDefaultThatApplies) {
+  // With a config, its transport.profile applies and $RQF_DDS_PROFILE is not read: help must not say otherwise.
+  CLI::App with_config("with config");
+  ParticipantOptions options = TestParticipantOptions("help");
+  AddParticipantFlags(&with_config, &options, DdsFlagDefaults::kConfig);
+  const std::string config_help = with_config.help();
+  EXPECT_NE(config_help.find("default: the config's transport.profile"), std::string::npos) << config_help;
+  EXPECT_EQ(config_help.find("$RQF_DDS_PROFILE, else local"), std::string::npos) << config_help;
+  CLI::App with_run_dir("with run dir");
+  AddParticipantFlags(&with_run_dir, &options, DdsFlagDefaults::kRunDirEndpoint);
+  const std::string run_dir_help = with_run_dir.help();
+  EXPECT_NE(run_dir_help.find("the profile of --run-dir's learner, else $RQF_DDS_PROFILE, else local"),
+            std::string::npos)
+      << run_dir_help;
+}
+
 TEST(ParticipantTest, XmlFileWithoutTheExpectedProfileNameIsReported) {
   const std::string path = ::testing::TempDir() + "/rqf_wrong_name_" + std::to_string(getpid()) + ".xml";
   {
