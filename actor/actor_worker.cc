@@ -474,8 +474,11 @@ int ActorWorker::StepEnvs(const std::vector<bool>& step, bool greedy, uint64_t v
       slot.length = result.step;
       slot.episode_return += result.reward.total;
       slot.stable += result.reward.stable;
-      slot.forward += result.reward.forward;
-      slot.control_cost += result.reward.ctrl_cost;
+      // A flip step's reward is the flip penalty alone: its forward and control terms are not in the return.
+      if (!result.upside_down) {
+        slot.forward += result.reward.forward;
+        slot.control_cost += result.reward.ctrl_cost;
+      }
       slot.flip_penalty -= result.reward.flip;  // the env's flip term is negative
       slot.flipped = slot.flipped || result.upside_down;
       if (options_.role == ActorRole::kEval) {

@@ -28,8 +28,10 @@ std::optional<EpisodeSummary> EpisodeRunner::Step(const ExplorationOptions& expl
 
   current_.length = result.step;
   current_.reward_sums.stable += result.reward.stable;
-  current_.reward_sums.forward += result.reward.forward;
-  current_.reward_sums.ctrl_cost += result.reward.ctrl_cost;
+  if (!result.upside_down) {  // a flip step's reward is the flip penalty alone
+    current_.reward_sums.forward += result.reward.forward;
+    current_.reward_sums.ctrl_cost += result.reward.ctrl_cost;
+  }
   current_.reward_sums.flip += result.reward.flip;
   current_.reward_sums.total += result.reward.total;
   current_.episode_return += result.reward.total;

@@ -1,7 +1,9 @@
 #include "actor/actor_worker.h"
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <deque>
 #include <string>
 #include <thread>
@@ -321,6 +323,10 @@ TEST(ActorWorkerTest, EvalRoundUsesThePinnedVersionAndReportsTrajectories) {
     EXPECT_EQ(r.actor_id(), 1u);
     EXPECT_GE(r.length(), 1u);
     EXPECT_EQ(r.trajectory_xy().size(), size_t(r.length()) * 2);
+    // train.csv's terms: r_stable + r_forward - r_control - r_flip_penalty is the return, flips included.
+    const auto& terms = r.reward_terms();
+    EXPECT_NEAR(terms.stable() + terms.forward() - terms.control() - terms.flip_penalty(), r.episode_return(),
+                1e-3 * std::max(1.0f, std::abs(r.episode_return())));
   }
   EXPECT_TRUE(sink.batches.empty()) << "eval episodes are not training data";
   EXPECT_EQ(worker->Tick(), TickOutcome::kIdle) << "its share of round 1 is done";

@@ -1,5 +1,6 @@
 #include "actor/episode_runner.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include <gtest/gtest.h>
@@ -47,6 +48,21 @@ TEST_F(EpisodeRunnerTest, AnEpisodeIsAChainOfTransitionsWhoseRewardsSumToTheRetu
   EXPECT_TRUE(transitions.back().terminal || transitions.back().truncated);
   EXPECT_EQ(transitions.back().terminal, summary.flipped);
   EXPECT_EQ(int(summary.trajectory_xy.size()), summary.length);
+}
+
+TEST_F(EpisodeRunnerTest, TheRewardTermsSumToTheReturnAlsoInEpisodesThatEndInAFlip) {
+  // On the flip step the reward is the flip penalty alone: that step's forward and control terms are not summed.
+  EpisodeRunner runner(env_.get(), policy_.get(), /*seed=*/2);
+  int flips = 0;
+  for (int e = 0; e < 30; ++e) {
+    const EpisodeSummary summary = runner.RunEpisode({/*epsilon=*/1.0, /*gaussian_sigma=*/0.1}, false, nullptr);
+    const RewardTerms& sums = summary.reward_sums;
+    EXPECT_NEAR(sums.stable + sums.forward - sums.ctrl_cost + sums.flip, summary.episode_return,
+                1e-6 * std::max(1.0, std::abs(summary.episode_return)))
+        << "episode " << e << (summary.flipped ? " (flipped)" : "");
+    flips += summary.flipped;
+  }
+  EXPECT_GT(flips, 0) << "the seed gives episodes that end in a flip, the case this test is about";
 }
 
 TEST_F(EpisodeRunnerTest, AZeroActionLegRecordsZeros) {
