@@ -7,7 +7,8 @@ add_library(rqf_recording STATIC
   recording_convert.cc
   recording_format.cc
   recording_reader.cc
-  recording_writer.cc)
+  recording_writer.cc
+  stream_gaps.cc)
 target_link_libraries(rqf_recording PUBLIC rqf_schemas rqf_idl)
 
 add_executable(rqf-record record_main.cc)

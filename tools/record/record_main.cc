@@ -27,7 +27,8 @@
 //
 // Standard output carries two JSON lines for launchers and tests:
 //   {"event":"ready",...}  once subscribed (domain, topic prefix, output path, pid)
-//   {"event":"final",...}  at exit (records by type, bytes, seconds, path)
+//   {"event":"final",...}  at exit (records by type, bytes, seconds, path, and missed_batches / missed_env_steps:
+//                          what the actors' sequence numbers say never arrived, tools/record/stream_gaps.h)
 // Size and rate are logged (stderr) every --report-period-ms and at the end.
 #include <unistd.h>
 
@@ -47,6 +48,7 @@
 #include "common/config/config_hash.h"
 #include "common/config/config_loader.h"
 #include "common/process/json_line.h"
+#include "common/process/log_level_flag.h"
 #include "common/process/logging.h"
 #include "common/process/stop_signal.h"
 #include "common/status.h"
@@ -63,6 +65,7 @@
 #include "idl/transition_batch.h"
 #include "tools/record/recording_convert.h"
 #include "tools/record/recording_writer.h"
+#include "tools/record/stream_gaps.h"
 
 namespace {
 
@@ -183,11 +186,17 @@ class Recorder {
     const uint64_t bytes = writer_ ? writer_->bytes() : 0;
     std::printf(
         "{\"event\":\"final\",\"closed\":%s,\"records\":%lld,\"transition_batches\":%lld,\"env_steps\":%lld,"
-        "\"episodes\":%lld,\"controls\":%lld,\"commands\":%lld,\"bytes\":%llu,\"seconds\":%.3f,\"path\":\"%s\"}\n",
+        "\"episodes\":%lld,\"controls\":%lld,\"commands\":%lld,\"missed_batches\":%lld,\"missed_env_steps\":%lld,"
+        "\"bytes\":%llu,\"seconds\":%.3f,\"path\":\"%s\"}\n",
         writer_ && writer_->closed() ? "true" : "false", (long long)counts_.records(),
         (long long)counts_.transitions, (long long)counts_.env_steps, (long long)counts_.episodes,
-        (long long)counts_.controls, (long long)counts_.commands, (unsigned long long)bytes, seconds, rqf::JsonEscape(flags_.out).c_str());
+        (long long)counts_.controls, (long long)counts_.commands, (long long)gaps_.missed_batches(),
+        (long long)gaps_.missed_env_steps(), (unsigned long long)bytes, seconds, rqf::JsonEscape(flags_.out).c_str());
     std::fflush(stdout);
+    if (gaps_.missed_batches() > 0) {
+      // The stream's own sequence numbers say what never reached the recorder: the recording is not the whole run.
+      spdlog::warn("rqf-record: the recording lacks transition batches the actors sent: {}", gaps_.Describe());
+    }
     if (writer_ == nullptr) return;
     spdlog::info("rqf-record: {} records, {:.2f} MB in {:.1f} s ({:.1f} records/s, {:.3f} MB/s) -> {}{}",
                  counts_.records(), double(bytes) / 1e6, seconds, double(counts_.records()) / seconds,
@@ -261,6 +270,7 @@ class Recorder {
         *record.mutable_transitions() = rqf::ToRecording(batch);
         ++counts_.transitions;
         counts_.env_steps += batch.num_steps();
+        gaps_.Observe(batch.actor_id(), batch.sequence_number(), batch.env_steps_before(), batch.num_steps());
         RQF_RETURN_IF_ERROR(writer_->Append(record));
       }
     }
@@ -307,6 +317,7 @@ class Recorder {
   std::unique_ptr<rqf::RecordingWriter> writer_;
   std::string run_id_;
   Counts counts_;
+  rqf::StreamGaps gaps_;  // transition batches the actors sent that never arrived, per actor
   Clock::time_point started_ = Clock::now();
 };
 
@@ -359,9 +370,7 @@ int main(int argc, char** argv) {
                  "Longest time a record waits in memory (what a crash can lose)")
       ->check(CLI::Range(0, 600000))
       ->capture_default_str();
-  app.add_option("--log-level", flags.log_level, "trace, debug, info, warn, error, critical or off")
-      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}))
-      ->capture_default_str();
+  rqf::AddLogLevelFlag(app, &flags.log_level);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -5,6 +5,7 @@ target_link_libraries(rqf_recording_test_samples PUBLIC rqf_recording)
 
 rqf_add_test(NAME recording_format_test SOURCES recording_format_test.cc LIBS rqf_recording LABELS unit
              TIMEOUT 60)
+rqf_add_test(NAME stream_gaps_test SOURCES stream_gaps_test.cc LIBS rqf_recording LABELS unit TIMEOUT 60)
 rqf_add_test(NAME recording_convert_test SOURCES recording_convert_test.cc
              LIBS rqf_recording_test_samples LABELS unit TIMEOUT 60)
 rqf_add_test(NAME recording_writer_test SOURCES recording_writer_test.cc
