@@ -33,4 +33,11 @@ StatusOr<ExportFormat> ChooseExportFormat(std::string_view format_flag, const st
   return *by_flag;
 }
 
+std::filesystem::path ExportPath(ExportFormat format, const std::filesystem::path& out) {
+  if (out.has_extension()) return out;
+  std::filesystem::path path = out;
+  path += format == ExportFormat::kNpz ? ".npz" : ".onnx";
+  return path;
+}
+
 }  // namespace rqf

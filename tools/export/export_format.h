@@ -16,4 +16,8 @@ enum class ExportFormat { kOnnx, kNpz };
 // kInvalidArgument when --format names one format and the extension the other, or --format is unknown.
 StatusOr<ExportFormat> ChooseExportFormat(std::string_view format_flag, const std::filesystem::path& out);
 
+// The file written for --out: OUT itself, or -- when OUT has no extension -- OUT with the format's (".onnx",
+// ".npz"), so that the file says what it holds.
+std::filesystem::path ExportPath(ExportFormat format, const std::filesystem::path& out);
+
 }  // namespace rqf

@@ -5,7 +5,8 @@
 //   rqf-export ... --probe-out probe.csv [--probe-steps 1000] [--seed 1]
 //
 // ONNX (tools/export/policy_onnx.h): one model per agent, observation -> basis coefficients, checked by
-// onnx::checker before it is written; with --all, OUT gains ".agentK" before its extension (policy.agent0.onnx).
+// onnx::checker before it is written; with --all, OUT gains ".agentK" before its extension (policy.agent0.onnx);
+// an OUT without an extension gets the format's (policy -> policy.onnx).
 // NPZ: agent<j>.layer<l>.weight [out, in] and agent<j>.layer<l>.bias [out] (float32, the nn.Linear layout),
 // basis_exponents [K, action_dim] and term_scale [K]; numpy.load reads it. The probe (policy_probe.h) is the
 // C++ policy's output on real observations of the run's environment, to check another runtime against.
@@ -24,6 +25,7 @@
 
 #include "common/config/learning_specs.h"
 #include "common/learning/basis.h"
+#include "common/process/log_level_flag.h"
 #include "common/process/logging.h"
 #include "actor/ant_layout.h"
 #include "learner/learner_checkpoint.h"
@@ -157,7 +159,7 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(int64_t(1), int64_t(1000000)))
       ->capture_default_str();
   app.add_option("--seed", flags.seed, "Seed of the probe's environment and exploration")->capture_default_str();
-  app.add_option("--log-level", log_level, "trace, debug, info, warn, error, critical or off")->capture_default_str();
+  rqf::AddLogLevelFlag(app, &log_level);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -179,6 +181,7 @@ int main(int argc, char** argv) {
       return 2;
     }
     flags.format = *chosen;
+    flags.out = rqf::ExportPath(*chosen, flags.out).string();
   }
   rqf::SetUpProcessLogging("rqf-export", spdlog::level::from_str(log_level));
   const rqf::Status status = rqf::Main(flags);

@@ -73,6 +73,7 @@ class Launcher::Monitor {
         }
         snapshot->global_episodes = int64_t(c.global_episodes());
         snapshot->global_env_steps = int64_t(c.global_env_steps());
+        if (snapshot->launch_env_steps_base < 0) snapshot->launch_env_steps_base = snapshot->global_env_steps;
         snapshot->phase = c.phase();
         snapshot->epsilon = c.epsilon();
         snapshot->episode_reports = int64_t(c.episode_reports());
@@ -235,6 +236,14 @@ void Launcher::StopActors(milliseconds grace) {
   }
 }
 
+void Launcher::ReadLastEval() {
+  if (auto row = ReadLastEvalRow(run_dir_ / "eval.csv")) {
+    summary_.last_progress.last_eval_mean = row->mean_return;
+    summary_.last_progress.last_eval_ci95 = row->ci95;
+    summary_.last_progress.last_eval_round = row->round;
+  }
+}
+
 void Launcher::ShowProgress(bool final_line) {
   if (!options_.show_progress) return;
   ProgressSnapshot& s = summary_.last_progress;
@@ -377,15 +386,13 @@ Status Launcher::Run() {
     if (!WatchForStall(now, &failure)) break;
     if (options_.on_progress) options_.on_progress(snapshot);
     if (now - last_progress_ >= options_.progress_period) {
-      if (auto row = ReadLastEvalRow(run_dir_ / "eval.csv")) {
-        snapshot.last_eval_mean = row->mean_return;
-        snapshot.last_eval_ci95 = row->ci95;
-        snapshot.last_eval_round = row->round;
-      }
+      ReadLastEval();
       ShowProgress(false);
       last_progress_ = now;
     }
   }
+  // The last line shows the last round (the final test is written just before the learner exits).
+  ReadLastEval();
   if (progress_shown_) ShowProgress(true);
 
   if (summary_.completed) {
@@ -403,11 +410,7 @@ Status Launcher::Run() {
     }
     StopActors(failure.ok() ? options_.actor_stop_timeout : milliseconds(2000));
   }
-  if (auto row = ReadLastEvalRow(run_dir_ / "eval.csv")) {
-    summary_.last_progress.last_eval_mean = row->mean_return;
-    summary_.last_progress.last_eval_ci95 = row->ci95;
-    summary_.last_progress.last_eval_round = row->round;
-  }
+  ReadLastEval();
   summary_.seconds = std::chrono::duration<double>(Clock::now() - started_).count();
   return failure;
 }

@@ -110,6 +110,8 @@ class Launcher {
   Status SuperviseActors(std::chrono::steady_clock::time_point now);
   void StopActors(std::chrono::milliseconds grace);
   void ShowProgress(bool final_line);
+  // The newest eval.csv row into summary_.last_progress.
+  void ReadLastEval();
   int LiveActors();
   // Warns of a stalled run, or restarts its learner (false: that failed, *failure says why).
   bool WatchForStall(std::chrono::steady_clock::time_point now, Status* failure);

@@ -69,8 +69,9 @@ std::string FormatProgress(const ProgressSnapshot& s, std::optional<double> eta_
     // The learner's heartbeat rates are over its last second, which at the end is the final test (no env
     // steps): the mean over the launch's time says more, and says so (the learner's final log line gives its
     // mean over its own time, a little shorter).
-    const double mean = s.seconds > 0 ? double(s.global_env_steps) / s.seconds : 0;
-    line += " | " + WithThousands(mean) + " env steps/s over the run";
+    const int64_t base = std::max<int64_t>(0, s.launch_env_steps_base);
+    const double mean = s.seconds > 0 ? double(s.global_env_steps - base) / s.seconds : 0;
+    line += " | " + WithThousands(mean) + (base > 0 ? " env steps/s over this launch" : " env steps/s over the run");
   } else {
     line += " | " + WithThousands(s.env_steps_per_s) + " env steps/s";
     line += " | " + WithThousands(s.updates_per_s) + " updates/s";

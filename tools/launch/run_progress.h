@@ -15,6 +15,9 @@ struct ProgressSnapshot {
   int64_t global_episodes = 0;     // training episodes the learner has counted
   int64_t total_episodes = 0;      // total_training_episodes of the config
   int64_t global_env_steps = 0;
+  // global_env_steps when this launch first heard the learner (0 for a new run; a resumed run's checkpoint
+  // count), so that a rate over this launch's time counts this launch's steps only. -1: not heard yet.
+  int64_t launch_env_steps_base = -1;
   int64_t episode_reports = 0;     // train and eval episode reports the learner has taken
   bool paused = false;             // the learner holds the run (an operator's pause; its heartbeat says so)
   int phase = 0;                   // idl/control.idl kPhase*
@@ -45,7 +48,7 @@ class EtaEstimator {
 
 // "episodes 40/80 (50%) | 2,310 env steps/s | 194 updates/s | eval -239.2 ± 59.8 (round 2) | 3 actors |
 //  ETA 0:00:03"; at the end "episodes 80/80 (100%) +3 begun before the end | 2,791 env steps/s over the run |
-//  eval ... | done | in 0:00:05".
+//  eval ... | done | in 0:00:05" ("over this launch" after a resume: the steps since it began, over its time).
 // While running, the rates are the learner's over its last heartbeat period (about a second); at the end the
 // env steps over the launch's wall time. "round N" is the newest eval.csv row's round id: ids count periodic
 // rounds, final tests and re-issued rounds alike (a re-issue takes a new id), so N can exceed the rows; the

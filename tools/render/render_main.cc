@@ -29,6 +29,7 @@
 
 #include "actor/ant_model.h"
 #include "actor/mujoco_handlers.h"
+#include "common/process/log_level_flag.h"
 #include "common/process/logging.h"
 #include "learner/learner_checkpoint.h"
 #include "tools/render/ant_renderer.h"
@@ -41,7 +42,7 @@ namespace {
 
 struct Flags {
   std::string run_dir, checkpoint, phase = "both", out, gif, frames_dir;
-  int episodes = 1, width = 640, height = 480, fps = 30, gif_width = 320, gif_fps = 10;
+  int episodes = 1, width = 640, height = 480, fps = 30, gif_width = 480, gif_fps = 10;
   uint64_t seed = 1;
 };
 
@@ -60,18 +61,20 @@ StatusOr<std::filesystem::path> BeforePolicy(const std::filesystem::path& checkp
   const std::filesystem::path tested = checkpoints / "phase-0-final.binpb";
   if (std::filesystem::exists(tested)) return tested;
   std::optional<std::pair<int64_t, std::filesystem::path>> best;
+  int kept = 0;
   std::error_code ec;
   for (const auto& entry : std::filesystem::directory_iterator(checkpoints, ec)) {
     const std::string name = entry.path().filename().string();
     if (name.rfind("ckpt-", 0) != 0 || entry.path().extension() != ".binpb") continue;
+    ++kept;
     checkpoint::Checkpoint ckpt;
     if (!ReadProtoFile(entry.path(), &ckpt).ok() || ckpt.schedule().phase() != 0) continue;
     if (!best || ckpt.counters().updates() > best->first) best.emplace(ckpt.counters().updates(), entry.path());
   }
   if (!best) {
-    return NotFoundError(checkpoints.string() +
-                         " holds no policy from before the malfunction (no phase-0-final.binpb, and the kept "
-                         "checkpoints are all later); give --checkpoint FILE");
+    const std::string why = kept == 0 ? "and no checkpoints" : "and the kept checkpoints are all later";
+    return NotFoundError(checkpoints.string() + " holds no policy from before the malfunction (no " +
+                         "phase-0-final.binpb, " + why + "); give --checkpoint FILE");
   }
   return best->second;
 }
@@ -232,7 +235,7 @@ int main(int argc, char** argv) {
   app.add_option("--gif-fps", flags.gif_fps, "Frames per second of --gif (at most --fps)")
       ->check(CLI::Range(1, 240))
       ->capture_default_str();
-  app.add_option("--log-level", log_level, "trace, debug, info, warn, error, critical or off")->capture_default_str();
+  rqf::AddLogLevelFlag(app, &log_level);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -25,6 +25,13 @@ TEST(ExportFormatTest, AnotherOrNoExtensionIsOnnxUnlessFormatSaysOtherwise) {
   EXPECT_EQ(Chosen("npz", "policy"), ExportFormat::kNpz);
 }
 
+TEST(ExportFormatTest, AnOutWithoutExtensionGetsTheFormatsAndAnyOtherIsKept) {
+  EXPECT_EQ(ExportPath(ExportFormat::kOnnx, "policy"), std::filesystem::path("policy.onnx"));
+  EXPECT_EQ(ExportPath(ExportFormat::kNpz, "dir/policy"), std::filesystem::path("dir/policy.npz"));
+  EXPECT_EQ(ExportPath(ExportFormat::kOnnx, "policy.bin"), std::filesystem::path("policy.bin"));
+  EXPECT_EQ(ExportPath(ExportFormat::kNpz, "p.npz"), std::filesystem::path("p.npz"));
+}
+
 TEST(ExportFormatTest, AFormatThatAgreesWithTheExtensionIsTaken) {
   EXPECT_EQ(Chosen("npz", "p.npz"), ExportFormat::kNpz);
   EXPECT_EQ(Chosen("onnx", "p.onnx"), ExportFormat::kOnnx);

@@ -74,6 +74,20 @@ TEST(FormatProgressTest, AtTheEndEpisodesBegunBeforeTheEndAreCountedApartAndTheA
             "in 0:00:04");
 }
 
+TEST(FormatProgressTest, AfterAResumeTheRateAtTheEndCountsOnlyThisLaunchsEnvSteps) {
+  ProgressSnapshot s;
+  s.global_episodes = 80;
+  s.total_episodes = 80;
+  s.phase = 1;
+  s.global_env_steps = 8000;
+  s.launch_env_steps_base = 6000;  // the checkpoint it resumed from
+  s.run_complete = true;
+  s.seconds = 0.8;
+  // 2,000 env steps in 0.8 s, not the whole run's 8,000 over the resumed segment's time.
+  EXPECT_EQ(FormatProgress(s, std::nullopt),
+            "episodes 80/80 (100%) | 2,500 env steps/s over this launch | eval - | done | in 0:00:01");
+}
+
 TEST(FormatProgressTest, OneActorIsSingular) {
   ProgressSnapshot s;
   s.total_episodes = 80;
