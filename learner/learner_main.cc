@@ -37,6 +37,7 @@
 #include "common/transport/participant_flags.h"
 #include "common/transport/process_exit.h"
 #include "learner/another_run_check.h"
+#include "learner/learner_checkpoint.h"
 #include "learner/learner_engine.h"
 #include "learner/learner_process.h"
 #include "learner/run_identity.h"
@@ -172,6 +173,14 @@ rqf::Status RunLearner(const Flags& flags, const CLI::App& app) {
     RQF_RETURN_IF_ERROR(rqf::WriteRunId(run_dir, run_id));
   }
 
+  if (flags.resume) {
+    // Before the engine opens the run's CSVs: a run with nothing to resume from is left as it was.
+    const std::filesystem::path checkpoints = run_dir / "checkpoints";
+    if (rqf::StatusOr<std::filesystem::path> latest = rqf::LatestCheckpoint(checkpoints); !latest.ok()) {
+      return rqf::FailedPreconditionError("--resume " + run_dir.string() + ": no checkpoint in " +
+                                          checkpoints.string() + " to resume from");
+    }
+  }
   rqf::LearnerEngineOptions engine_options;
   engine_options.run_id = run_id;
   engine_options.transport = "DDS domain " + std::to_string(dds.domain_id) + ", topic prefix '" + dds.topic_prefix + "'";

@@ -656,6 +656,43 @@ TEST_F(LearnerProcessTest, MalformedConfigExitsWithTwoAndNamesFileLineAndField) 
   EXPECT_EQ(WEXITSTATUS(flag_status), 2);
 }
 
+// Issue 30: a --run-dir that is a file, --resume of an empty folder and of a folder with a run but no checkpoint are
+// usage errors said as such, and none of them writes anything.
+TEST_F(LearnerProcessTest, BadRunDirectoriesAreRefusedBeforeAnythingIsWritten) {
+  std::filesystem::create_directories(run_dir_);
+  const std::filesystem::path err = run_dir_ / "stderr.txt";
+  auto run = [&](const std::string& args) {
+    const std::string command = std::string(RQF_LEARNER_BINARY) + " " + args + " 2>'" + err.string() + "' >/dev/null";
+    const int status = std::system(command.c_str());
+    std::ifstream in(err);
+    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    return std::make_pair(WIFEXITED(status) ? WEXITSTATUS(status) : -1, text);
+  };
+  const std::filesystem::path file = run_dir_ / "a-file";
+  std::ofstream(file) << "x\n";
+  auto [file_code, file_text] = run("--config '" + SmokeConfigPath() + "' --run-dir '" + file.string() + "'");
+  EXPECT_EQ(file_code, 2) << file_text;
+  EXPECT_NE(file_text.find("is a file"), std::string::npos) << file_text;
+
+  const std::filesystem::path empty = run_dir_ / "empty";
+  std::filesystem::create_directories(empty);
+  auto [empty_code, empty_text] = run("--resume --run-dir '" + empty.string() + "'");
+  EXPECT_EQ(empty_code, 2) << empty_text;
+  EXPECT_NE(empty_text.find("holds no run"), std::string::npos) << empty_text;
+  EXPECT_TRUE(std::filesystem::is_empty(empty));
+
+  // A run whose learner wrote its config and id but no checkpoint yet.
+  const std::filesystem::path started = run_dir_ / "started";
+  std::filesystem::create_directories(started);
+  std::filesystem::copy_file(SmokeConfigPath(), started / "config.textproto");
+  std::ofstream(started / "run_id") << "smoke-20261225T000000-00000000\n";
+  auto [started_code, started_text] = run("--resume --run-dir '" + started.string() + "'");
+  EXPECT_NE(started_code, 0) << started_text;
+  EXPECT_NE(started_text.find("no checkpoint"), std::string::npos) << started_text;
+  EXPECT_FALSE(std::filesystem::exists(started / "train.csv")) << "no empty CSVs are left behind";
+  EXPECT_FALSE(std::filesystem::exists(started / "eval.csv"));
+}
+
 // The learner is killed mid-run (SIGKILL) and restarted with --resume while its actors live on, over the
 // local profile (shared memory). The restarted learner must not take the killed one's participant id: Fast
 // DDS 2.9 then reuses the dead process's shared-memory ports, and the surviving actors' participant
