@@ -31,13 +31,18 @@ std::string Schedule(const std::string& mode) {
 // Batches of 25 env steps from two actors, an episode report after every 100 steps of an actor; from the
 // kBreakAt-th episode on, agent kBroken's recorded actions are zeros when `zeroed` (what the actor records
 // under ZERO_ACTION).
-void FeedRun(LearnerEngine& engine, int num_batches, bool zeroed) {
+// Batches [from, num_batches) of that one stream (the same batches whatever `from`).
+void FeedRun(LearnerEngine& engine, int num_batches, bool zeroed, int from = 0) {
   Rng rng(10);
   uint64_t sequence[2] = {0, 0};
   int episodes = 0;
   for (int b = 0; b < num_batches; ++b) {
     const uint32_t actor = b % 2;
     TransitionBatch batch = testing::MakeBatch(engine.config_hash(), actor, sequence[actor]++, 25, rng);
+    if (b < from) {  // drawn to keep the stream the same, fed by an earlier call
+      if (sequence[actor] % 4 == 0) ++episodes;
+      continue;
+    }
     if (zeroed && episodes >= kBreakAt) {
       for (uint32_t t = 0; t < batch.num_steps(); ++t) {
         for (int k = 0; k < 2; ++k) batch.actions()[size_t((t * 4 + kBroken) * 2 + k)] = 0.0f;
@@ -140,6 +145,50 @@ TEST(LearnerAppliedTargetTest, ALockedJointsTransitionsSinceTheLockTakeTheApplie
   EXPECT_EQ(applied.front(), 0.0);
   EXPECT_GT(applied.back(), 0.3);
   EXPECT_LT(applied.back(), 1.0);
+}
+
+// The learner's memory of a lock (when it began to hold it) and of zeroed agents survives a checkpoint: a run
+// restored halfway (with its replay) ends bit-identical to one that ran straight through.
+TEST(LearnerAppliedTargetTest, ACheckpointKeepsWhichTransitionsTakeTheAppliedActionForEveryMode) {
+  for (const char* mode : {"LOCKED_JOINT", "ZERO_ACTION"}) {
+    SCOPED_TRACE(mode);
+    const config::RunConfig config =
+        testing::SmallConfig(Schedule(mode) + " learner { malfunctioned_agent_target: APPLIED }");
+    const bool zeroed = std::string(mode) == "ZERO_ACTION";
+    auto make = [&](const std::filesystem::path& run_dir) {
+      LearnerEngineOptions options;
+      options.run_id = testing::kRunId;
+      options.run_dir = run_dir;
+      options.snapshot_replay = true;
+      auto engine = LearnerEngine::Create(config, options);
+      EXPECT_TRUE(engine.ok()) << engine.status().ToString();
+      return std::move(engine).value();
+    };
+    auto straight = make({});
+    FeedRun(*straight, 60, zeroed);
+
+    const auto run_dir =
+        std::filesystem::temp_directory_path() / ("rqf_applied_ckpt_" + std::string(mode) + std::to_string(::getpid()));
+    std::filesystem::remove_all(run_dir);
+    std::filesystem::path checkpoint;
+    {
+      auto first = make(run_dir);
+      FeedRun(*first, 40, zeroed, /*from=*/0);  // 10 episodes: the lock began at episode 4
+      auto written = first->WriteCheckpoint();
+      ASSERT_TRUE(written.ok()) << written.status().ToString();
+      checkpoint = *written;
+    }
+    auto resumed = make(run_dir);
+    ASSERT_TRUE(resumed->Restore(checkpoint).ok());
+    FeedRun(*resumed, 60, zeroed, /*from=*/40);
+    for (size_t j = 0; j < straight->team().size(); ++j) {
+      EXPECT_TRUE(straight->team()[j].prediction.network().parameters() ==
+                  resumed->team()[j].prediction.network().parameters())
+          << "agent " << j;
+    }
+    resumed.reset();
+    std::filesystem::remove_all(run_dir);
+  }
 }
 
 }  // namespace
