@@ -165,15 +165,22 @@ Status ActorWorker::OfferWeights(const Params& params) {
   }
   {
     std::lock_guard<std::mutex> lock(inbox_mu_);
-    if (params.version() <= offered_version_) {
+    // Eval: an older version the learner publishes again is taken when it is the one the round in force pins.
+    const bool pinned_again = options_.role == ActorRole::kEval && params.version() < offered_version_ &&
+                              params.version() == requested_pinned_version_;
+    if (params.version() <= offered_version_ && !pinned_again) {
       ++shared_stats_.weights_rejected;
       return FailedPreconditionError("weights rejected: version " + std::to_string(params.version()) +
                                      " is not newer than " + std::to_string(offered_version_));
     }
-    offered_version_ = params.version();
+    if (pinned_again) {
+      ++shared_stats_.pinned_versions_received_again;
+    } else {
+      offered_version_ = params.version();
+      shared_stats_.weights_version = params.version();
+    }
     pending_weights_.push_back(params);
     ++shared_stats_.weights_applied;
-    shared_stats_.weights_version = params.version();
   }
   inbox_cv_.notify_all();
   return Status::Ok();
@@ -200,6 +207,7 @@ Status ActorWorker::OfferControl(const Control& control) {
   {
     std::lock_guard<std::mutex> lock(inbox_mu_);
     pending_control_ = control;
+    requested_pinned_version_ = control.eval_request().round_id() != 0 ? control.eval_request().pinned_version() : 0;
   }
   inbox_cv_.notify_all();
   return Status::Ok();
@@ -210,6 +218,7 @@ void ActorWorker::OnNewLearner() {
     std::lock_guard<std::mutex> lock(inbox_mu_);
     // What waits in the inbox came from the old learner.
     offered_version_ = 0;
+    requested_pinned_version_ = 0;
     pending_weights_.clear();
     pending_control_.reset();
     new_learner_ = true;
@@ -262,7 +271,7 @@ void ActorWorker::TakeInbox() {
   for (Params& p : weights) {
     const uint64_t version = p.version();
     weights_.emplace(version, std::move(p));
-    stats_.weights_version = version;
+    stats_.weights_version = std::max(stats_.weights_version, version);
   }
   const size_t keep = options_.role == ActorRole::kEval ? size_t(options_.weights_history) : 1;
   // Eval: the version that the round in force pins stays, however many newer ones arrive during the round.
@@ -359,6 +368,7 @@ TickOutcome ActorWorker::Tick() {
   ActorWorkerStats merged = stats_;
   merged.weights_applied = shared_stats_.weights_applied;
   merged.weights_rejected = shared_stats_.weights_rejected;
+  merged.pinned_versions_received_again = shared_stats_.pinned_versions_received_again;
   merged.controls_rejected = shared_stats_.controls_rejected;
   merged.weights_version = shared_stats_.weights_version;
   merged.learners_seen = shared_stats_.learners_seen;
@@ -589,14 +599,16 @@ TickOutcome ActorWorker::TickEval() {
   if (eval_round_finished_) return TickOutcome::kIdle;
   const uint64_t pinned = request.pinned_version();
   if (!UsePolicyVersion(pinned)) {
-    if (weights_.empty() || pinned > weights_.rbegin()->first) return TickOutcome::kWaitingForPinnedVersion;
-    spdlog::warn(
-        "actor {}: eval round {} pins version {}, which this actor does not hold (oldest {}); it "
-        "leaves the round to the learner to issue again",
-        options_.actor_id, eval_round_, pinned, weights_.begin()->first);
-    eval_round_finished_ = true;
-    ++stats_.eval_rounds_skipped;
-    return TickOutcome::kIdle;
+    // An older version than those held (this actor joined after it, or let it go): the learner publishes it
+    // again (LearnerEngine::TakeRepublication), and the round waits for it as for a newer one.
+    if (!weights_.empty() && pinned < weights_.rbegin()->first && eval_waited_round_ != eval_round_) {
+      eval_waited_round_ = eval_round_;
+      ++stats_.eval_rounds_waited_for_older_version;
+      spdlog::info("actor {}: eval round {} pins version {}, older than those it holds (oldest {}); it waits for "
+                   "the learner to publish it again",
+                   options_.actor_id, eval_round_, pinned, weights_.begin()->first);
+    }
+    return TickOutcome::kWaitingForPinnedVersion;
   }
   std::vector<bool> step(num_envs, false);
   bool any = false;

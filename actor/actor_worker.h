@@ -17,7 +17,9 @@
 // Documented moments:
 //   - weights: the newest version offered is used from the next Tick on (train); an eval round uses its
 //     pinned version from its first to its last episode. Versions must increase; an older or equal version,
-//     another run id, or other shapes are rejected (counted) and change nothing.
+//     another run id, or other shapes are rejected (counted) and change nothing -- except, for an eval worker,
+//     an older version that the newest control's round pins: the learner publishes a round's version again
+//     for an eval actor that never held it (restarted, or joined later), and the round waits for it.
 //   - malfunctions: a change in the control's malfunctions takes effect for episodes that START after the
 //     worker has seen it; an episode in progress finishes under the malfunctions it started with. (The
 //     learner switches at an episode boundary of its global count, so this is the matching rule.)
@@ -126,7 +128,9 @@ struct ActorWorkerStats {
   int64_t controls_rejected = 0;
   int64_t learners_seen = 0;     // OnNewLearner calls
   int64_t eval_rounds_run = 0;      // rounds whose share this worker finished
-  int64_t eval_rounds_skipped = 0;  // rounds whose pinned version was already gone
+  // Rounds that pinned a version older than those held, and waited for the learner to publish it again.
+  int64_t eval_rounds_waited_for_older_version = 0;
+  int64_t pinned_versions_received_again = 0;  // older versions taken because the round in force pins them
   uint64_t weights_version = 0;     // newest version held
   uint64_t acting_version = 0;      // version the policy acts with now
 };
@@ -215,6 +219,7 @@ class ActorWorker {
   std::optional<Control> pending_control_;
   std::vector<Params> pending_weights_;
   uint64_t offered_version_ = 0;  // newest version accepted into the inbox
+  uint64_t requested_pinned_version_ = 0;  // eval: the pinned version of the newest control's round, or 0
   bool wake_ = false;
   bool new_learner_ = false;  // OnNewLearner since the last TakeInbox
   ActorWorkerStats shared_stats_;  // a copy of stats_ published for stats()
@@ -236,6 +241,7 @@ class ActorWorker {
   int eval_quota_ = 0;
   int eval_started_ = 0;
   bool eval_round_finished_ = false;
+  uint64_t eval_waited_round_ = 0;  // the last round that waited for an older version (logged once)
   bool stopped_ = false;
   ActorWorkerStats stats_;
   Matrix<float> observations_;  // (obs_dim x num_agents K), column k * num_agents + j

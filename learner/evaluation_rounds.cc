@@ -14,26 +14,32 @@ EvaluationRounds::EvaluationRounds(int64_t every_episodes, int episodes_per_roun
       final_test_episodes_(final_test_episodes),
       next_periodic_due_(every_episodes) {}
 
-void EvaluationRounds::OnTrainingEpisodes(int64_t global_episodes) {
+void EvaluationRounds::OnTrainingEpisodes(int64_t global_episodes, uint64_t version, int64_t weights_episode) {
   if (every_episodes_ <= 0 || episodes_per_round_ <= 0) return;
   while (next_periodic_due_ <= global_episodes) {
     const int64_t due = next_periodic_due_;
     next_periodic_due_ += every_episodes_;
-    // Coalesce with a periodic round still waiting in the queue: it is re-dated to the newer due point.
-    bool coalesced = false;
-    for (EvalRoundRequest& queued : queue_) {
-      if (!queued.final_test) {
-        queued.global_episode = due;
-        ++coalesced_rounds_;
-        coalesced = true;
-        break;
-      }
-    }
-    if (coalesced) continue;
     EvalRoundRequest request;
     request.episodes = episodes_per_round_;
     request.global_episode = due;
-    queue_.push_back(request);
+    request.pinned_version = version;
+    request.weights_episode = version == 0 ? -1 : weights_episode;
+    // A periodic round still waiting in the queue is replaced by the newer one: it is missed.
+    bool replaced = false;
+    for (EvalRoundRequest& queued : queue_) {
+      if (queued.final_test) continue;
+      missed_.push_back({queued.global_episode, queued.pinned_version,
+                         "the round due at episode " + std::to_string(due) +
+                             " fell due before this one could start (evaluation behind training)"});
+      spdlog::warn("learner: the evaluation round due at episode {} is missed: the round due at episode {} "
+                   "fell due before it could start",
+                   queued.global_episode, due);
+      queued = request;
+      ++coalesced_rounds_;
+      replaced = true;
+      break;
+    }
+    if (!replaced) queue_.push_back(request);
   }
 }
 
@@ -44,21 +50,23 @@ bool EvaluationRounds::QueueFinalTest(int64_t global_episodes, int phase) {
   request.global_episode = global_episodes;
   request.final_test = true;
   request.phase = phase;
-  // A final test goes before periodic rounds still waiting: it measures the end of the phase now.
-  auto it = queue_.begin();
-  while (it != queue_.end() && it->final_test) ++it;
-  queue_.insert(it, request);
+  // After the rounds already queued: a periodic round due before the end of the phase measures that phase,
+  // and training stays frozen until the test is done, so the test still measures the end of the phase.
+  queue_.push_back(request);
   return true;
 }
 
-void EvaluationRounds::Activate(uint64_t version, int current_phase, int64_t weights_episode) {
-  if (active_ || queue_.empty() || version == 0) return;
+bool EvaluationRounds::Activate(uint64_t version, int current_phase, int64_t weights_episode) {
+  if (active_ || queue_.empty()) return false;
   EvalRoundRequest request = queue_.front();
+  if (request.pinned_version == 0) {
+    if (version == 0) return false;
+    request.pinned_version = version;
+    request.weights_episode = weights_episode;
+  }
   queue_.pop_front();
   if (!request.final_test) request.phase = current_phase;
   request.round_id = next_round_id_++;
-  request.pinned_version = version;
-  request.weights_episode = weights_episode;
   active_ = request;
   returns_.clear();
   stable_ = 0;
@@ -68,24 +76,38 @@ void EvaluationRounds::Activate(uint64_t version, int current_phase, int64_t wei
                "(of episode {})",
                request.round_id, request.episodes, request.final_test ? ", final test" : "",
                request.global_episode, request.pinned_version, request.weights_episode);
+  return true;
 }
 
-std::optional<EvalRoundRequest> EvaluationRounds::Reissue(uint64_t version, int64_t weights_episode) {
-  if (!active_ || version == 0) return std::nullopt;
-  const uint64_t old_id = active_->round_id, old_version = active_->pinned_version;
+std::optional<EvalRoundRequest> EvaluationRounds::Reissue() {
+  if (!active_) return std::nullopt;
+  const uint64_t old_id = active_->round_id;
   active_->round_id = next_round_id_++;
-  active_->pinned_version = version;
-  active_->weights_episode = weights_episode;
   returns_.clear();
   stable_ = 0;
   total_length_ = 0;
   trajectories_.clear();
   ++reissued_rounds_;
   spdlog::warn(
-      "learner: evaluation round {} (version {}) is issued again as round {} with weights version {}; it stays "
-      "filed at episode {}, its weights are of episode {} (eval.csv's weights_episode)",
-      old_id, old_version, active_->round_id, version, active_->global_episode, weights_episode);
+      "learner: evaluation round {} is issued again as round {}, with its weights version {} (of episode {}); it "
+      "stays filed at episode {}",
+      old_id, active_->round_id, active_->pinned_version, active_->weights_episode, active_->global_episode);
   return active_;
+}
+
+std::vector<uint64_t> EvaluationRounds::PinnedVersions() const {
+  std::vector<uint64_t> versions;
+  if (active_) versions.push_back(active_->pinned_version);
+  for (const EvalRoundRequest& queued : queue_) {
+    if (queued.pinned_version != 0) versions.push_back(queued.pinned_version);
+  }
+  return versions;
+}
+
+std::vector<MissedEvalRound> EvaluationRounds::TakeMissed() {
+  std::vector<MissedEvalRound> missed;
+  missed.swap(missed_);
+  return missed;
 }
 
 bool EvaluationRounds::final_test_pending() const {

@@ -241,6 +241,7 @@ bool LearnerEngine::OnEpisode(const EpisodeReport& report) {
     auto result = eval_.AddEpisode(episode, &counted);
     if (!counted) return false;
     round_progress_at_ = std::chrono::steady_clock::now();
+    republish_hold_ = false;  // its eval actor has the version published again
     if (result) {
       spdlog::info(
           "learner: evaluation round {}{}: mean return {:.2f} +- {:.2f} (95% CI, t), stable {:.2f}, "
@@ -284,7 +285,10 @@ bool LearnerEngine::OnEpisode(const EpisodeReport& report) {
   // A periodic round due at the very end is left to the end-of-training test when there is one.
   const int64_t last_periodic =
       config_.total_training_episodes() - (config_.evaluation().final_test_episodes() > 0 ? 1 : 0);
-  if (global_episodes_ <= last_periodic) eval_.OnTrainingEpisodes(global_episodes_);
+  if (global_episodes_ <= last_periodic) {
+    const uint64_t version = EvalPinVersionLocked();  // a periodic round measures the policy where it fell due
+    eval_.OnTrainingEpisodes(global_episodes_, version, WeightsEpisodeLocked(version));
+  }
   AdvanceLocked();
   return true;
 }
@@ -560,8 +564,52 @@ int64_t LearnerEngine::WeightsEpisodeLocked(uint64_t version) const {
 
 void LearnerEngine::ActivateEvalLocked() {
   const uint64_t version = EvalPinVersionLocked();
-  eval_.Activate(version, schedule_.phase(), WeightsEpisodeLocked(version));
+  if (eval_.Activate(version, schedule_.phase(), WeightsEpisodeLocked(version))) {
+    // A round that waited in the queue: its version may be gone from rqf/params and from what the eval actors
+    // keep, so it is published again (kEvalPinSlack: where a version an eval actor reported stops being pinned).
+    const uint64_t pinned = eval_.active()->pinned_version;
+    if (published_version_ > pinned + kEvalPinSlack) republish_version_ = pinned;
+  }
+  TrackEvalRoundsLocked();
   NotePhasePolicyLocked();
+}
+
+void LearnerEngine::TrackEvalRoundsLocked() {
+  const std::vector<uint64_t> pinned = eval_.PinnedVersions();
+  for (auto it = pinned_weights_.begin(); it != pinned_weights_.end();) {
+    if (std::find(pinned.begin(), pinned.end(), it->first) == pinned.end()) {
+      it = pinned_weights_.erase(it);
+    } else {
+      ++it;
+    }
+  }
+  for (const uint64_t version : pinned) {
+    if (pinned_weights_.count(version) > 0) continue;
+    if (const auto it = recent_weights_.find(version); it != recent_weights_.end()) {
+      pinned_weights_.emplace(version, it->second);
+    }
+  }
+  for (const MissedEvalRound& missed : eval_.TakeMissed()) {
+    ++eval_rounds_missed_;
+    if (metrics_) ReportMetricsError(metrics_->AppendMissedEval(missed));
+  }
+}
+
+std::optional<Params> LearnerEngine::TakeRepublication() {
+  std::lock_guard<std::mutex> lock(mu_);
+  if (republish_version_ == 0) return std::nullopt;
+  const uint64_t version = std::exchange(republish_version_, 0);
+  const auto it = pinned_weights_.find(version);
+  if (it == pinned_weights_.end()) {
+    spdlog::warn("learner: weights version {} is not kept; it cannot be published again", version);
+    return std::nullopt;
+  }
+  republished_at_ = std::chrono::steady_clock::now();
+  republish_hold_ = true;
+  ++weights_republished_;
+  spdlog::info("learner: weights version {} published again for evaluation round {}", version,
+               eval_.active() ? eval_.active()->round_id : 0);
+  return it->second;
 }
 
 void LearnerEngine::NotePhasePolicyLocked() {
@@ -570,9 +618,9 @@ void LearnerEngine::NotePhasePolicyLocked() {
     return;
   policy_round_ = active->round_id;
   phase_policy_version_ = active->pinned_version;
-  const auto it = recent_weights_.find(active->pinned_version);
+  const auto it = pinned_weights_.find(active->pinned_version);
   phase_policy_weights_.reset();
-  if (it != recent_weights_.end()) phase_policy_weights_ = it->second;
+  if (it != pinned_weights_.end()) phase_policy_weights_ = it->second;
   phase_policy_due_ = active->phase;
 }
 
@@ -679,11 +727,17 @@ std::optional<Params> LearnerEngine::MaybeWeights() {
   if (!publish_pending_ && updates - last_publish_updates_ < config_.learner().publish_every_updates()) {
     return std::nullopt;
   }
-  publish_pending_ = false;
-  last_publish_updates_ = updates;
   uint64_t version;
   {
     std::lock_guard<std::mutex> lock(mu_);
+    // A version published again for an evaluation round stays rqf/params' last sample until the round has an
+    // episode (its eval actor has it), or kRepublishHold. Not in lockstep: versions there follow the data alone.
+    if (republish_hold_ && !config_.learner().lockstep() &&
+        std::chrono::steady_clock::now() - republished_at_ < kRepublishHold) {
+      return std::nullopt;
+    }
+    publish_pending_ = false;
+    last_publish_updates_ = updates;
     version = ++published_version_;
     ++weights_published_;
   }
@@ -691,11 +745,9 @@ std::optional<Params> LearnerEngine::MaybeWeights() {
   std::lock_guard<std::mutex> lock(mu_);
   version_episodes_[version] = global_episodes_;
   while (version_episodes_.size() > kVersionEpisodesKept) version_episodes_.erase(version_episodes_.begin());
-  if (!options_.run_dir.empty()) {
-    // For the policy file of a phase's final test, which may be pinned to a version an eval actor holds.
-    recent_weights_[version] = params;
-    while (recent_weights_.size() > kRecentWeightsKept) recent_weights_.erase(recent_weights_.begin());
-  }
+  // For the rounds that fall due next, which may be pinned to a version an eval actor reported holding.
+  recent_weights_[version] = params;
+  while (recent_weights_.size() > kRecentWeightsKept) recent_weights_.erase(recent_weights_.begin());
   ActivateEvalLocked();  // a round may have waited for the first weights
   return params;
 }
@@ -802,11 +854,22 @@ bool LearnerEngine::ReissueStalledEvalRound(std::chrono::steady_clock::time_poin
   }
   const auto timeout = std::chrono::duration<double>(config_.evaluation().stalled_round_timeout_s());
   if (now - round_progress_at_ < timeout) return false;
-  // A version the eval actors report holding, unless that is the stalled one (an actor never got it).
-  uint64_t version = EvalPinVersionLocked();
-  if (version <= active->pinned_version) version = published_version_;
-  const auto reissued = eval_.Reissue(version, WeightsEpisodeLocked(version));
+  if (config_.learner().lockstep()) {
+    // Lockstep: the rounds follow the data -- a replay's recorded eval episodes carry the round ids -- so the round
+    // keeps its id, and the learner says what it waits for; its version is published again for an eval actor
+    // that lost it (a restarted one plays the round's episodes afresh).
+    round_progress_at_ = now;
+    republish_version_ = active->pinned_version;
+    spdlog::warn(
+        "learner: evaluation round {} ({}due at episode {}, weights version {}) has had no episode for {:.0f} s; it "
+        "waits for its episodes (in lockstep a round is not issued again: a replay's recording must hold them)",
+        active->round_id, active->final_test ? "final test, " : "", active->global_episode, active->pinned_version,
+        timeout.count());
+    return false;
+  }
+  const auto reissued = eval_.Reissue();
   if (!reissued) return false;
+  republish_version_ = reissued->pinned_version;  // for an eval actor that never held it
   NotePhasePolicyLocked();
   watched_round_ = reissued->round_id;
   round_progress_at_ = now;
@@ -840,6 +903,9 @@ LearnerStats LearnerEngine::Stats() const {
   stats.eval_rounds_done = eval_.rounds_done();
   stats.final_tests_done = eval_.final_tests_done();
   stats.stale_eval_episodes = eval_.stale_episodes();
+  stats.eval_rounds_missed = eval_rounds_missed_;
+  stats.eval_rounds_reissued = eval_.reissued_rounds();
+  stats.weights_republished = weights_republished_;
   stats.last_eval = last_eval_;
   stats.episodes_rejected = episodes_rejected_;
   stats.last_update = last_update_;

@@ -126,6 +126,9 @@ struct LearnerStats {
   int64_t eval_rounds_done = 0;
   int64_t final_tests_done = 0;
   int64_t stale_eval_episodes = 0;
+  int64_t eval_rounds_missed = 0;    // since this process started: listed in eval_missed.csv
+  int64_t eval_rounds_reissued = 0;  // since this process started
+  int64_t weights_republished = 0;   // pinned versions published again (TakeRepublication)
   std::optional<EvalRoundResult> last_eval;
   std::map<std::string, int64_t> rejected_by_reason;  // transition batches
   // Env steps the actors sent that never arrived (learner/actor_ledger.h), all together and per actor id (those
@@ -168,15 +171,25 @@ class LearnerEngine {
   bool WaitForPendingUpdate(std::chrono::milliseconds timeout);
 
   // The weights to publish, if due: at the first call, then every learner.publish_every_updates updates
-  // (and at the first call after Restore). Each returned Params has the next version (1, 2, ...).
+  // (and at the first call after Restore). Each returned Params has the next version (1, 2, ...). For up to
+  // kRepublishHold after a TakeRepublication (not in lockstep), until the round it is for gets an episode,
+  // none: rqf/params keeps only its last sample, and a newer one would replace the republished one.
   std::optional<Params> MaybeWeights();
+  // A version published before, to publish again on rqf/params (same version, same values): the pinned version
+  // of an evaluation round that is issued again after a stall, or that is activated when many newer versions
+  // were published since it fell due -- an eval actor that joined later (a restarted one) never held it, and
+  // eval actors accept an older version only when it is the pinned one of the round in force. Once per
+  // request; nullopt when there is none.
+  std::optional<Params> TakeRepublication();
   // The prediction networks now, tagged with the last published version (no new version).
   Params CurrentWeights() const;
 
-  // Issues the active evaluation round again (a new round id, pinned to the newest published weights) if it
-  // has received none of its episodes for evaluation.stalled_round_timeout_s up to `now`: its pinned
-  // version is gone from rqf/params and the eval actors that held it died or joined later. Returns whether
-  // it did. The shells call it from their main loops.
+  // Issues the active evaluation round again (a new round id, the same pinned version, its weights published
+  // again: TakeRepublication) if it has received none of its episodes for evaluation.stalled_round_timeout_s
+  // up to `now`: the eval actors that held its pinned version died, or joined after it was replaced on
+  // rqf/params. Returns whether it did. With learner.lockstep the round keeps its id (the rounds follow the data:
+  // a replay's recorded eval episodes carry their ids), its version is published again and the wait is logged;
+  // it returns false. The shells call it from their main loops.
   bool ReissueStalledEvalRound(std::chrono::steady_clock::time_point now);
 
   // An eval actor's heartbeat (rqf/status): the newest weights version it has received, `version`; eval
@@ -271,6 +284,9 @@ class LearnerEngine {
   // REQUIRES: mu_ held. Applies due schedule events (or queues the final test that must come first),
   // queues the end-of-training test, and activates the next eval round.
   void AdvanceLocked();
+  // After every change of the evaluation rounds: keeps the weights of the versions they pin (pinned_weights_),
+  // lets go of the others, and writes the rounds missed to eval_missed.csv (REQUIRES: mu_ held).
+  void TrackEvalRoundsLocked();
   // Activates the next queued evaluation round pinned to EvalPinVersionLocked() (REQUIRES: mu_ held).
   void ActivateEvalLocked();
   // The version a new round is pinned to: see OnEvalActorVersion.
@@ -359,13 +375,22 @@ class LearnerEngine {
   uint64_t phase_policy_version_ = 0;
   std::optional<Params> phase_policy_weights_;  // the tested version's weights; nullopt: the networks now
   static constexpr size_t kVersionEpisodesKept = 4096;
-  static constexpr size_t kRecentWeightsKept = 8;  // with a run directory only (the phase policy)
+  static constexpr size_t kRecentWeightsKept = 8;  // the versions a round falling due may be pinned to
   static constexpr std::chrono::seconds kEvalActorHeardWindow{5};
   // A version an eval actor reported is pinned only while at most this many were published after it (it then
   // still holds it, and the phase policy's weights are among recent_weights_); else the newest published.
   static constexpr uint64_t kEvalPinSlack = kRecentWeightsKept - 1;
   std::map<uint64_t, int64_t> version_episodes_;  // published version -> training episodes then
   std::map<uint64_t, Params> recent_weights_;     // the last kRecentWeightsKept published versions
+  // The weights of every version an active or queued evaluation round is pinned to, kept until the round is done
+  // (for TakeRepublication and the phase policy file).
+  std::map<uint64_t, Params> pinned_weights_;
+  uint64_t republish_version_ = 0;
+  int64_t eval_rounds_missed_ = 0;
+  int64_t weights_republished_ = 0;  // a pinned version to publish again (TakeRepublication), or 0
+  std::chrono::steady_clock::time_point republished_at_{};
+  bool republish_hold_ = false;  // MaybeWeights publishes nothing new (see there) until an episode of the round
+  static constexpr std::chrono::seconds kRepublishHold{2};
   struct HeldVersion {
     uint64_t version = 0;
     std::chrono::steady_clock::time_point heard;

@@ -81,14 +81,17 @@ void PrintFinalLine(const rqf::LearnerProcessSummary& s, uint64_t weights_hash) 
   std::printf(
       "{\"event\":\"final\",\"done\":%s,\"stopped_by_request\":%s,\"updates\":%lld,\"env_steps\":%lld,"
       "\"replay_size\":%lld,\"global_episodes\":%lld,\"weights_version\":%llu,\"weights_published\":%lld,"
-      "\"eval_rounds_done\":%lld,\"final_tests_done\":%lld,\"batches_received\":%lld,"
+      "\"eval_rounds_done\":%lld,\"final_tests_done\":%lld,\"eval_rounds_missed\":%lld,"
+      "\"eval_rounds_reissued\":%lld,\"weights_republished\":%lld,\"batches_received\":%lld,"
       "\"episodes_received\":%lld,\"episodes_rejected_total\":%lld,\"rejected_total\":%lld,"
       "\"rejected_by_reason\":%s,\"episodes_rejected\":%s,\"heartbeats_received\":%lld,"
       "\"weights_ack_timeouts\":%lld,\"env_steps_lost\":%lld,\"first_batch_s\":%.3f,\"streaming_s\":%.3f,\"weights_hash\":\"%016llx\"}\n",
       s.stats.done ? "true" : "false", s.stopped_by_request ? "true" : "false", (long long)s.stats.updates,
       (long long)s.stats.env_steps, (long long)s.stats.replay_size, (long long)s.stats.global_episodes,
       (unsigned long long)s.stats.weights_version, (long long)s.stats.weights_published,
-      (long long)s.stats.eval_rounds_done, (long long)s.stats.final_tests_done, (long long)s.batches_received,
+      (long long)s.stats.eval_rounds_done, (long long)s.stats.final_tests_done,
+      (long long)s.stats.eval_rounds_missed, (long long)s.stats.eval_rounds_reissued,
+      (long long)s.stats.weights_republished, (long long)s.batches_received,
       (long long)s.episodes_received, (long long)s.episodes_rejected, (long long)s.stats.rejected_total,
       rejected.c_str(), episodes_rejected.c_str(), (long long)s.heartbeats_received,
       (long long)s.weights_ack_timeouts, (long long)s.stats.env_steps_lost, s.first_batch_s, s.streaming_s, (unsigned long long)weights_hash);

@@ -173,8 +173,29 @@ Status LearnerMetrics::AppendEvent(const EventRow& row) {
   return events_->Flush();
 }
 
+namespace {
+constexpr char kEvalMissedFile[] = "eval_missed.csv";
+const std::vector<std::string> kEvalMissedColumns = {"global_episode", "version", "reason"};
+}  // namespace
+
+Status LearnerMetrics::AppendMissedEval(const MissedEvalRound& missed) {
+  if (!eval_missed_) {
+    RQF_ASSIGN_OR_RETURN(CsvWriter file, CsvWriter::Open(run_dir_ / kEvalMissedFile, kEvalMissedColumns));
+    eval_missed_.emplace(std::move(file));
+  }
+  RQF_RETURN_IF_ERROR(eval_missed_->AppendRow(
+      {Int(missed.global_episode), Int(int64_t(missed.pinned_version)), missed.reason}));
+  return eval_missed_->Flush();
+}
+
 Status LearnerMetrics::DropRowsAfter(int64_t global_episodes, int64_t eval_rounds, int64_t updates) {
   RQF_RETURN_IF_ERROR(train_.DropRowsAfter(global_episodes));
+  // Rounds missed after the checkpoint fall due again.
+  if (!eval_missed_ && std::filesystem::exists(run_dir_ / kEvalMissedFile)) {
+    RQF_ASSIGN_OR_RETURN(CsvWriter file, CsvWriter::Open(run_dir_ / kEvalMissedFile, kEvalMissedColumns));
+    eval_missed_.emplace(std::move(file));
+  }
+  if (eval_missed_) RQF_RETURN_IF_ERROR(eval_missed_->DropRowsAfter(global_episodes));
   // Commands taken after the checkpoint are forgotten with the state they changed.
   if (!events_ && std::filesystem::exists(run_dir_ / kEventsFile)) {
     RQF_ASSIGN_OR_RETURN(CsvWriter events, CsvWriter::Open(run_dir_ / kEventsFile, kEventColumns));

@@ -1,6 +1,8 @@
 // LearnerMetrics: the run's CSV metrics in the run directory, one file per kind of row:
 //   train.csv    one row per training episode (key: global_episode, the count including this episode)
 //   eval.csv     one row per finished evaluation round (key: round)
+//   eval_missed.csv  one row per round that fell due and will have no eval.csv row, with the reason (key:
+//                global_episode, where it fell due); written from the first such round on
 //   learner.csv  one row every stats_every_updates updates (key: updates)
 //   trajectories/round_<round>.csv   the kept x-y torso paths of a round (episode, step, x, y)
 //   detections.csv  with `detection` enabled: one row per malfunction the learner detected (key: global_episode)
@@ -99,6 +101,7 @@ class LearnerMetrics {
   // train.csv rows are flushed at most once per `flush_interval` (and by Flush()); others at once.
   Status AppendTrain(const TrainEpisodeRow& row);
   Status AppendEval(const EvalRoundResult& result);
+  Status AppendMissedEval(const MissedEvalRound& missed);
   Status AppendLearner(const LearnerRow& row);
   // Opens detections.csv (once; with `detection` enabled), then appends to it.
   Status OpenDetections();
@@ -126,6 +129,7 @@ class LearnerMetrics {
   CsvWriter learner_;
   std::optional<CsvWriter> detections_;
   std::optional<CsvWriter> events_;
+  std::optional<CsvWriter> eval_missed_;
   std::vector<std::string> reject_reasons_;
   std::chrono::milliseconds flush_interval_{1000};
   bool eval_weights_episode_ = true;  // eval.csv has the weights_episode column (not in a run begun before it)

@@ -193,7 +193,8 @@ void LearnerProcess::MaybePublishWeights() {
       weights_in_flight_ = false;
     }
   }
-  std::optional<Params> params = engine_->MaybeWeights();
+  std::optional<Params> params = engine_->TakeRepublication();  // an evaluation round's older pinned version
+  if (!params) params = engine_->MaybeWeights();
   if (!params) return;
   if (WriteWeights(*params)) {
     weights_in_flight_ = true;
@@ -347,7 +348,11 @@ Status LearnerProcess::Run() {
     if (engine_->WaitForPendingUpdate(milliseconds(5))) {
       engine_->RunPendingUpdates(options_.max_updates_per_iteration);
     }
-    if (!lockstep_) MaybePublishWeights();  // lockstep: the transitions thread publishes
+    if (!lockstep_) {
+      MaybePublishWeights();
+    } else if (std::optional<Params> again = engine_->TakeRepublication()) {
+      WriteWeights(*again);  // lockstep: the transitions thread publishes the new versions
+    }
     const auto now = Clock::now();
     engine_->ReissueStalledEvalRound(now);
     PollCommands();

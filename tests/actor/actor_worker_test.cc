@@ -355,10 +355,39 @@ TEST(ActorWorkerTest, AnEvalRoundKeepsItsPinnedVersionHoweverManyNewerArriveDuri
   ASSERT_TRUE(worker->OfferControl(control).ok());
   // 20 newer versions, more than the 16 an eval worker keeps, arrive before the round has begun.
   for (uint64_t v = 2; v <= 21; ++v) ASSERT_TRUE(worker->OfferWeights(MakeParams(v, 10 + v)).ok());
-  TickUntil(*worker, [&] { return worker->stats().eval_rounds_run >= 1 || worker->stats().eval_rounds_skipped >= 1; });
-  EXPECT_EQ(worker->stats().eval_rounds_skipped, 0);
+  TickUntil(*worker, [&] { return worker->stats().eval_rounds_run >= 1; });
+  EXPECT_EQ(worker->stats().eval_rounds_waited_for_older_version, 0);
   ASSERT_EQ(sink.reports.size(), 2u);
   for (const EpisodeReport& r : sink.reports) EXPECT_EQ(r.policy_version(), 1u);
+}
+
+// Issue 30: a restarted eval actor holds only versions newer than the one its round pins. It waits (it used to
+// give the round up, and the learner issued it again with later weights); the learner publishes the pinned
+// version again, and the worker takes that older version -- only that one -- and runs the round with it.
+TEST(ActorWorkerTest, AnEvalWorkerWaitsForAnOlderPinnedVersionAndTakesItWhenPublishedAgain) {
+  RecordingSink sink;
+  auto worker = MakeWorker(TestConfig(), &sink, ActorRole::kEval, /*actor_id=*/1);
+  ASSERT_TRUE(worker->OfferWeights(MakeParams(5, 15)).ok());
+  Control control = MakeControl(0);
+  control.eval_request().round_id(3);
+  control.eval_request().pinned_version(2);
+  control.eval_request().episodes(2);
+  ASSERT_TRUE(worker->OfferControl(control).ok());
+  for (int i = 0; i < 5; ++i) EXPECT_EQ(worker->Tick(), TickOutcome::kWaitingForPinnedVersion);
+  EXPECT_EQ(worker->stats().eval_rounds_waited_for_older_version, 1);
+  EXPECT_EQ(worker->stats().eval_rounds_run, 0);
+
+  EXPECT_FALSE(worker->OfferWeights(MakeParams(1, 11)).ok()) << "an older version the round does not pin";
+  ASSERT_TRUE(worker->OfferWeights(MakeParams(2, 12)).ok());
+  TickUntil(*worker, [&] { return worker->stats().eval_rounds_run >= 1; });
+  ASSERT_EQ(sink.reports.size(), 2u);
+  for (const EpisodeReport& r : sink.reports) {
+    EXPECT_EQ(r.eval_round_id(), 3u);
+    EXPECT_EQ(r.policy_version(), 2u);
+  }
+  EXPECT_EQ(worker->stats().pinned_versions_received_again, 1);
+  EXPECT_EQ(worker->stats().weights_version, 5u) << "the newest version held is still 5";
+  EXPECT_FALSE(worker->OfferWeights(MakeParams(4, 14)).ok()) << "newer than the pinned, older than the newest";
 }
 
 // A learner resumed from a checkpoint knows only the env steps of its checkpoint and publishes versions

@@ -99,38 +99,58 @@ TEST(EvaluationRoundsTest, DropsEpisodesOfAnotherRoundOrVersionAsStale) {
   EXPECT_TRUE(rounds.AddEpisode(Episode(request, 3.0, false)));
 }
 
-TEST(EvaluationRoundsTest, CoalescesPeriodicRoundsThatFallDueWhileOneRuns) {
+TEST(EvaluationRoundsTest, AWaitingPeriodicRoundIsReplacedByTheNextOneDueAndListedAsMissed) {
   EvaluationRounds rounds(10, 2, 0, 0);
-  rounds.OnTrainingEpisodes(10);
-  rounds.Activate(1);
-  rounds.OnTrainingEpisodes(45);  // 20, 30, 40 fall due: one queued round, re-dated to 40
+  rounds.OnTrainingEpisodes(10, /*version=*/1, /*weights_episode=*/9);
+  ASSERT_TRUE(rounds.Activate(1));
+  EXPECT_TRUE(rounds.TakeMissed().empty());
+  // 20, 30, 40 fall due while the round of 10 runs: one waits, pinned to the version at hand when it fell due.
+  rounds.OnTrainingEpisodes(25, /*version=*/3, /*weights_episode=*/21);
+  rounds.OnTrainingEpisodes(45, /*version=*/4, /*weights_episode=*/44);
   EXPECT_EQ(rounds.coalesced_rounds(), 2);
+  const std::vector<MissedEvalRound> missed = rounds.TakeMissed();
+  ASSERT_EQ(missed.size(), 2u);
+  EXPECT_EQ(missed[0].global_episode, 20);
+  EXPECT_EQ(missed[0].pinned_version, 3u);
+  EXPECT_EQ(missed[1].global_episode, 30);
+  EXPECT_NE(missed[1].reason.find("episode 40"), std::string::npos) << missed[1].reason;
+  EXPECT_TRUE(rounds.TakeMissed().empty()) << "each missed round is handed out once";
+  EXPECT_EQ(rounds.PinnedVersions(), (std::vector<uint64_t>{1, 4}));
+
   const EvalRoundRequest first = *rounds.active();
   rounds.AddEpisode(Episode(first, 1, false));
   ASSERT_TRUE(rounds.AddEpisode(Episode(first, 1, false)));
-  rounds.Activate(4);
-  ASSERT_TRUE(rounds.active());
+  ASSERT_TRUE(rounds.Activate(/*version=*/9, /*current_phase=*/0, /*weights_episode=*/80));
   EXPECT_EQ(rounds.active()->round_id, 2u);
   EXPECT_EQ(rounds.active()->global_episode, 40);
+  EXPECT_EQ(rounds.active()->pinned_version, 4u) << "the policy of episode 40, not the newest";
+  EXPECT_EQ(rounds.active()->weights_episode, 44);
 }
 
-TEST(EvaluationRoundsTest, FinalTestsGoFirstAndAreCountedApart) {
+TEST(EvaluationRoundsTest, AFinalTestGoesAfterThePeriodicRoundQueuedBeforeItAndIsCountedApart) {
   EvaluationRounds rounds(10, 2, 0, /*final_test_episodes=*/3);
-  rounds.OnTrainingEpisodes(10);
+  rounds.OnTrainingEpisodes(10, /*version=*/1);
   EXPECT_TRUE(rounds.QueueFinalTest(10, /*phase=*/0));
   EXPECT_TRUE(rounds.final_test_pending());
-  rounds.Activate(2);
-  ASSERT_TRUE(rounds.active());
+  ASSERT_TRUE(rounds.Activate(2));
+  EXPECT_FALSE(rounds.active()->final_test) << "the round due at 10 measures phase 0, so it runs first";
+  EXPECT_EQ(rounds.active()->pinned_version, 1u);
+  const EvalRoundRequest periodic = *rounds.active();
+  rounds.AddEpisode(Episode(periodic, 1, false));
+  ASSERT_TRUE(rounds.AddEpisode(Episode(periodic, 1, false)));
+  EXPECT_TRUE(rounds.final_test_pending());
+  ASSERT_TRUE(rounds.Activate(2));
   EXPECT_TRUE(rounds.active()->final_test);
   EXPECT_EQ(rounds.active()->episodes, 3);
+  EXPECT_EQ(rounds.active()->pinned_version, 2u);
   const EvalRoundRequest test = *rounds.active();
   for (int i = 0; i < 2; ++i) rounds.AddEpisode(Episode(test, 5, false));
   ASSERT_TRUE(rounds.AddEpisode(Episode(test, 5, false)));
   EXPECT_EQ(rounds.final_tests_done(), 1);
+  EXPECT_EQ(rounds.rounds_done(), 1);
   EXPECT_FALSE(rounds.final_test_pending());
-  rounds.Activate(2);
-  ASSERT_TRUE(rounds.active());
-  EXPECT_FALSE(rounds.active()->final_test);
+  EXPECT_TRUE(rounds.idle());
+  EXPECT_TRUE(rounds.TakeMissed().empty()) << "a final test never replaces a periodic round";
   EvaluationRounds none(10, 2, 0, 0);
   EXPECT_FALSE(none.QueueFinalTest(10, 0));
 }
@@ -144,23 +164,23 @@ TEST(EvaluationRoundsTest, WaitsForTheFirstWeightsBeforeRequesting) {
   EXPECT_TRUE(rounds.active());
 }
 
-TEST(EvaluationRoundsTest, AReissuedRoundHasANewIdAndVersionKeepsItsEpisodeAndDropsItsEpisodes) {
+TEST(EvaluationRoundsTest, AReissuedRoundHasANewIdKeepsItsVersionAndEpisodeAndDropsItsEpisodes) {
   EvaluationRounds rounds(/*every_episodes=*/100, /*episodes_per_round=*/2, /*trajectories_to_keep=*/1,
                           /*final_test_episodes=*/0);
-  EXPECT_FALSE(rounds.Reissue(9)) << "no round is active";
+  EXPECT_FALSE(rounds.Reissue()) << "no round is active";
   rounds.OnTrainingEpisodes(100);
   rounds.Activate(7, /*current_phase=*/0, /*weights_episode=*/95);
   const EvalRoundRequest first = *rounds.active();
   EXPECT_EQ(first.weights_episode, 95);
   EXPECT_FALSE(rounds.AddEpisode(Episode(first, 1.0, false)));  // one of its two episodes
 
-  const auto reissued = rounds.Reissue(9, /*weights_episode=*/130);
+  const auto reissued = rounds.Reissue();
   ASSERT_TRUE(reissued);
   EXPECT_EQ(reissued->round_id, first.round_id + 1);
-  EXPECT_EQ(reissued->pinned_version, 9u);
-  // Filed where it fell due, and saying truthfully which episode's weights it measures.
+  // The same policy, filed where it fell due: a stall does not change what the round measures.
+  EXPECT_EQ(reissued->pinned_version, 7u);
   EXPECT_EQ(reissued->global_episode, first.global_episode);
-  EXPECT_EQ(reissued->weights_episode, 130);
+  EXPECT_EQ(reissued->weights_episode, 95);
   EXPECT_EQ(rounds.reissued_rounds(), 1);
   // An episode of the first issue is stale now; the round needs two episodes of the new one.
   bool counted = true;
@@ -172,7 +192,9 @@ TEST(EvaluationRoundsTest, AReissuedRoundHasANewIdAndVersionKeepsItsEpisodeAndDr
   EXPECT_EQ(result->episodes, 2);
   EXPECT_DOUBLE_EQ(result->mean_return, 3.0);
   EXPECT_DOUBLE_EQ(result->stable_fraction, 0.5);
-  EXPECT_EQ(result->request.weights_episode, 130);
+  EXPECT_EQ(result->request.pinned_version, 7u);
+  EXPECT_EQ(result->request.weights_episode, 95);
+  EXPECT_TRUE(rounds.PinnedVersions().empty());
 }
 
 TEST(EvaluationRoundsTest, APeriodicRoundMeasuresThePhaseItRunsInAndAFinalTestItsOwn) {

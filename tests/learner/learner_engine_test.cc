@@ -394,98 +394,138 @@ TEST(LearnerEngineTest, ThePhasePolicyFileIsTheVersionItsFinalTestIsPinnedToWhat
   EXPECT_FALSE(std::equal(policy.agents(0).prediction().begin(), policy.agents(0).prediction().end(),
                           v3->agents()[0].values().begin()));
 
-  // Nobody runs it: issued again with version 3, and the file follows it.
+  // Nobody runs it: version 2 is published again (lockstep: the round keeps its id); the file stays version 2's.
   const auto t0 = std::chrono::steady_clock::now();
   EXPECT_FALSE(engine->ReissueStalledEvalRound(t0));
-  ASSERT_TRUE(engine->ReissueStalledEvalRound(t0 + std::chrono::seconds(11)));
+  EXPECT_FALSE(engine->ReissueStalledEvalRound(t0 + std::chrono::seconds(11)));
   const EvalRequest again = engine->ControlState().eval_request();
-  ASSERT_EQ(again.pinned_version(), 3u);
+  EXPECT_EQ(again.round_id(), test.round_id());
+  ASSERT_EQ(again.pinned_version(), 2u);
+  const std::optional<Params> republished = engine->TakeRepublication();
+  ASSERT_TRUE(republished);
+  EXPECT_EQ(republished->version(), 2u);
   ASSERT_TRUE(engine->MaybeCheckpoint().ok());
   ASSERT_TRUE(ReadProtoFile(policy_file, &policy).ok());
-  EXPECT_EQ(policy.weights_version(), 3u);
-  EXPECT_EQ(policy.counters().global_episodes(), 5) << "version 3 was published after them";
+  EXPECT_EQ(policy.weights_version(), 2u);
   for (int j = 0; j < policy.agents_size(); ++j) {
     EXPECT_TRUE(std::equal(policy.agents(j).prediction().begin(), policy.agents(j).prediction().end(),
-                           v3->agents()[j].values().begin()))
+                           republished->agents()[j].values().begin()))
         << "agent " << j;
   }
-  // The test's result is version 3's; the phase then ends.
-  ASSERT_TRUE(engine->OnEpisode(MakeEvalReport(again.round_id(), 3, 5.0f, false)));
-  ASSERT_TRUE(engine->OnEpisode(MakeEvalReport(again.round_id(), 3, 7.0f, false)));
+  // The test's result is version 2's; the phase then ends.
+  ASSERT_TRUE(engine->OnEpisode(MakeEvalReport(again.round_id(), 2, 5.0f, false)));
+  ASSERT_TRUE(engine->OnEpisode(MakeEvalReport(again.round_id(), 2, 7.0f, false)));
   EXPECT_EQ(engine->Stats().final_tests_done, 1);
-  EXPECT_EQ(engine->Stats().last_eval->request.pinned_version, 3u);
+  EXPECT_EQ(engine->Stats().last_eval->request.pinned_version, 2u);
   engine.reset();
   std::filesystem::remove_all(run_dir);
 }
 
-// Issue 22: a round pinned to a version the eval actor never received (rqf/params keeps only the last
-// sample) stalled, was issued again with much newer weights and was filed under its old episode without
-// a word. Now rounds are pinned to a version the eval actors report holding, and a re-issued round keeps
-// its episode and says which episode its new weights are of.
-TEST(LearnerEngineTest, AStalledRoundIsIssuedAgainAndEvalCsvSaysWhichEpisodesWeightsItMeasured) {
+// Issue 30: after an eval actor was killed, its round was issued again with later weights and the rounds that
+// fell due meanwhile disappeared without a word. Now a round keeps the version it was pinned to when it fell due,
+// also when it is issued again, the learner publishes that version again for the restarted eval actor, and a
+// round that could not run is listed in eval_missed.csv.
+TEST(LearnerEngineTest, AStalledRoundIsIssuedAgainWithItsOwnVersionPublishedAgainAndNoRoundGoesMissingSilently) {
   const auto run_dir = TempRunDir("eval_stall");
-  auto config = SmallConfig();  // a round of 3 episodes every 4 training episodes, publish every 5 updates
+  // A round of 3 episodes every 4 training episodes, publish every 5 updates; not lockstep, where the hold on
+  // publishing after a republication applies.
+  auto config = SmallConfig("learner { lockstep: false }");
   config.mutable_evaluation()->set_stalled_round_timeout_s(10);
   auto engine = MakeEngine(config, run_dir);
-  ASSERT_TRUE(engine->MaybeWeights());  // version 1 at episode 0
+  const std::optional<Params> v1 = engine->MaybeWeights();  // version 1 at episode 0
+  ASSERT_TRUE(v1);
   Rng rng(5);
   uint64_t sequence = 0;
-  auto publish_next = [&] {
+  auto train_and_publish = [&] {
     for (int b = 0; b < 5; ++b) {
       const int steps = sequence == 0 ? 140 : 10;  // the first past the warm-up
       EXPECT_EQ(engine->Ingest(MakeBatch(engine->config_hash(), 0, sequence++, steps, rng)), std::nullopt);
     }
+    engine->RunPendingUpdates(1000);
     const auto params = engine->MaybeWeights();
-    EXPECT_TRUE(params);
     return params ? params->version() : 0;
   };
   for (int e = 0; e < 4; ++e) ASSERT_TRUE(engine->OnEpisode(MakeTrainReport(0, 1.0f)));
   const EvalRequest stalled = engine->ControlState().eval_request();
   ASSERT_EQ(stalled.round_id(), 1u);
   ASSERT_EQ(stalled.pinned_version(), 1u);
+  EXPECT_FALSE(engine->TakeRepublication()) << "version 1 is the newest: rqf/params holds it";
   // Training goes on; versions 2 and 3 are published at episodes 5 and 6; nobody runs round 1.
   ASSERT_TRUE(engine->OnEpisode(MakeTrainReport(0, 1.0f)));
-  ASSERT_EQ(publish_next(), 2u);
+  ASSERT_EQ(train_and_publish(), 2u);
   ASSERT_TRUE(engine->OnEpisode(MakeTrainReport(0, 1.0f)));
-  ASSERT_EQ(publish_next(), 3u);
+  ASSERT_EQ(train_and_publish(), 3u);
   const auto t0 = std::chrono::steady_clock::now();
   EXPECT_FALSE(engine->ReissueStalledEvalRound(t0));
   EXPECT_FALSE(engine->ReissueStalledEvalRound(t0 + std::chrono::seconds(9)));
-  // The eval actor says it holds version 2 (it missed 3): the round is issued again with version 2.
-  engine->OnEvalActorVersion(0, 2, t0);
   ASSERT_TRUE(engine->ReissueStalledEvalRound(t0 + std::chrono::seconds(11)));
   const EvalRequest again = engine->ControlState().eval_request();
   EXPECT_EQ(again.round_id(), 2u);
-  EXPECT_EQ(again.pinned_version(), 2u);
-  for (int e = 0; e < 3; ++e) ASSERT_TRUE(engine->OnEpisode(MakeEvalReport(2, 2, 10.0f * float(e), false)));
-  EXPECT_EQ(engine->Stats().eval_rounds_done, 1);
+  EXPECT_EQ(again.pinned_version(), 1u) << "the policy of episode 4, not a later one";
+  // Version 1 is published again, with version 1's values, once.
+  const auto start = std::chrono::steady_clock::now();
+  const std::optional<Params> republished = engine->TakeRepublication();
+  ASSERT_TRUE(republished);
+  EXPECT_EQ(republished->version(), 1u);
+  for (size_t j = 0; j < v1->agents().size(); ++j) EXPECT_EQ(republished->agents()[j].values(), v1->agents()[j].values());
+  EXPECT_FALSE(engine->TakeRepublication());
+  // It stays rqf/params' last sample until the round has an episode (or 2 s pass).
+  const uint64_t held = train_and_publish();
+  if (std::chrono::steady_clock::now() - start < std::chrono::milliseconds(1500)) {
+    EXPECT_EQ(held, 0u);
+  }
+  ASSERT_TRUE(engine->OnEpisode(MakeEvalReport(2, 1, 0.0f, false)));
+  EXPECT_EQ(engine->MaybeWeights()->version(), 4u);
 
-  // The next round (due at episode 8) is pinned to version 2 too, which the eval actor holds, not 3.
-  ASSERT_TRUE(engine->OnEpisode(MakeTrainReport(0, 1.0f)));
-  ASSERT_TRUE(engine->OnEpisode(MakeTrainReport(0, 1.0f)));
+  // Rounds due at 8 and 12 fall due while round 2 runs: the one of 8 is replaced by the one of 12, and listed.
+  for (int e = 0; e < 6; ++e) ASSERT_TRUE(engine->OnEpisode(MakeTrainReport(0, 1.0f)));
+  ASSERT_EQ(train_and_publish(), 5u);
+  for (int e = 0; e < 2; ++e) ASSERT_TRUE(engine->OnEpisode(MakeTrainReport(0, 1.0f)));  // episode 14
+  for (int e = 1; e < 3; ++e) ASSERT_TRUE(engine->OnEpisode(MakeEvalReport(2, 1, 10.0f * float(e), false)));
+  EXPECT_EQ(engine->Stats().eval_rounds_done, 1);
   const EvalRequest next = engine->ControlState().eval_request();
   EXPECT_EQ(next.round_id(), 3u);
-  EXPECT_EQ(next.pinned_version(), 2u);
-  for (int e = 0; e < 3; ++e) ASSERT_TRUE(engine->OnEpisode(MakeEvalReport(3, 2, 1.0f, false)));
-  // A reported version that 8 or more newer ones have followed may be gone from the eval actor: the next round
-  // (due at episode 12) takes the newest published.
-  for (int v = 4; v <= 10; ++v) ASSERT_EQ(publish_next(), uint64_t(v));
-  for (int e = 0; e < 4; ++e) ASSERT_TRUE(engine->OnEpisode(MakeTrainReport(0, 1.0f)));
-  const EvalRequest late = engine->ControlState().eval_request();
-  EXPECT_EQ(late.round_id(), 4u);
-  EXPECT_EQ(late.pinned_version(), 10u);
+  EXPECT_EQ(next.pinned_version(), 4u) << "the version at hand at episode 12, not the newest (5)";
+  EXPECT_EQ(engine->Stats().eval_rounds_missed, 1);
+  EXPECT_EQ(engine->Stats().eval_rounds_reissued, 1);
+  EXPECT_EQ(engine->Stats().weights_republished, 1);
 
   ASSERT_TRUE(engine->FlushMetrics().ok());
   const auto eval = ReadLines(run_dir / "eval.csv");
-  ASSERT_EQ(eval.size(), 3u);
+  ASSERT_EQ(eval.size(), 2u);
   EXPECT_EQ(eval[0].substr(eval[0].size() - 22), ",phase,weights_episode");
-  // round 2 (the re-issue of round 1): filed at episode 4, version 2, whose weights are of episode 5.
-  EXPECT_EQ(eval[1].substr(0, 6), "2,4,2,");
-  EXPECT_EQ(eval[1].substr(eval[1].size() - 2), ",5");
-  EXPECT_EQ(eval[2].substr(0, 6), "3,8,2,");
-  EXPECT_EQ(eval[2].substr(eval[2].size() - 2), ",5");
+  // round 2 (the re-issue of round 1): filed at episode 4, version 1, whose weights are of episode 0.
+  EXPECT_EQ(eval[1].substr(0, 6), "2,4,1,");
+  EXPECT_EQ(eval[1].substr(eval[1].size() - 2), ",0");
+  const auto missed = ReadLines(run_dir / "eval_missed.csv");
+  ASSERT_EQ(missed.size(), 2u);
+  EXPECT_EQ(missed[0], "global_episode,version,reason");
+  EXPECT_EQ(missed[1].substr(0, 4), "8,4,");
+  EXPECT_NE(missed[1].find("episode 12"), std::string::npos) << missed[1];
   engine.reset();
   std::filesystem::remove_all(run_dir);
+}
+
+// Issue 30: a learner fed by rqf-replay --pace lockstep issued its round again after every stall, under a new id,
+// so the recorded eval episodes (which carry the recorded id) no longer counted and it never ended. In lockstep a
+// stalled round keeps its id, and the recorded episodes complete it.
+TEST(LearnerEngineTest, InLockstepAStalledRoundKeepsItsIdSoTheRecordedEpisodesStillCompleteIt) {
+  auto config = SmallConfig();  // lockstep
+  config.mutable_evaluation()->set_stalled_round_timeout_s(10);
+  auto engine = MakeEngine(config);
+  ASSERT_TRUE(engine->MaybeWeights());
+  for (int e = 0; e < 4; ++e) ASSERT_TRUE(engine->OnEpisode(MakeTrainReport(0, 1.0f)));
+  ASSERT_EQ(engine->ControlState().eval_request().round_id(), 1u);
+  const auto t0 = std::chrono::steady_clock::now();
+  EXPECT_FALSE(engine->ReissueStalledEvalRound(t0));
+  EXPECT_FALSE(engine->ReissueStalledEvalRound(t0 + std::chrono::seconds(11)));
+  EXPECT_EQ(engine->ControlState().eval_request().round_id(), 1u);
+  const std::optional<Params> again = engine->TakeRepublication();  // for an eval actor that lost it
+  ASSERT_TRUE(again);
+  EXPECT_EQ(again->version(), 1u);
+  for (int e = 0; e < 3; ++e) ASSERT_TRUE(engine->OnEpisode(MakeEvalReport(1, 1, 1.0f, false)));
+  EXPECT_EQ(engine->Stats().eval_rounds_done, 1);
+  EXPECT_EQ(engine->Stats().eval_rounds_reissued, 0);
 }
 
 TEST(LearnerEngineTest, StopsAtTheTotalEpisodesAfterTheFinalTest) {

@@ -26,7 +26,10 @@
 // Exit codes: 0 replayed; 2 usage error, missing or foreign file; 1 corrupt recording or runtime failure.
 //
 // The last line of standard output is one JSON object: {"event":"final","mode":...,...}; in offline mode it
-// carries "weights_hash" (WeightsHash, 16 hex digits).
+// carries "weights_hash" (WeightsHash, 16 hex digits); in dds mode "learner_done": with --pace lockstep whether
+// the learner had finished its run when the recording ended (false: it waits for what the recording does not
+// hold, e.g. the evaluation rounds of a recorded run that pinned other versions, and says so in its log), null
+// otherwise.
 #include <chrono>
 #include <csignal>
 #include <cstdio>
@@ -325,15 +328,40 @@ rqf::Status ReplayDds(const Flags& flags, const CLI::App& app, rqf::RecordingRea
   const double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
   spdlog::info("rqf-replay: published {} transition batches, {} episode reports and {} operator commands in {:.2f} s",
                batches, reports, commands_published, elapsed);
+  // Lockstep: whether the learner is done now that the recording has ended, or waits for something the recording
+  // does not hold (an evaluation round's episodes: those of a recorded run whose rounds pinned other versions).
+  std::string learner_done = "null";
+  if (lockstep) {
+    const auto settle = Clock::now() + seconds(3);  // the learner publishes its control state every ~100 ms
+    std::vector<rqf::Control> controls;
+    while (Clock::now() < settle && !(latest && latest->phase() == rqf::kPhaseDone)) {
+      if (!control_reader->Take(16, milliseconds(20), &controls).ok()) continue;
+      for (rqf::Control& c : controls) {
+        if (c.run_id() == target_run) latest = std::move(c);
+      }
+    }
+    const bool done = latest && latest->phase() == rqf::kPhaseDone;
+    learner_done = done ? "true" : "false";
+    if (!done) {
+      const rqf::EvalRequest& round = latest->eval_request();
+      spdlog::warn("rqf-replay: the recording has ended and the learner is not done ({} training episodes{}): it waits "
+                   "for what the recording does not hold; stop it with rqf-ctl stop",
+                   latest->global_episodes(),
+                   round.round_id() == 0 ? std::string()
+                                         : ", evaluation round " + std::to_string(round.round_id()) +
+                                               " of weights version " + std::to_string(round.pinned_version()) +
+                                               " without its " + std::to_string(round.episodes()) + " episodes");
+    }
+  }
   std::printf(
       "{\"event\":\"final\",\"mode\":\"dds\",\"records\":%lld,\"batches_published\":%lld,"
       "\"episodes_published\":%lld,\"commands_published\":%lld,\"controls_skipped\":%lld,\"closed_cleanly\":%s,"
-      "\"truncated_tail\":%s,"
+      "\"truncated_tail\":%s,\"learner_done\":%s,"
       "\"run_id\":\"%s\",\"seconds\":%.3f}\n",
       (long long)records, (long long)batches, (long long)reports, (long long)commands_published,
       (long long)controls_skipped,
       reader->closed_cleanly() ? "true" : "false", reader->truncated_tail() ? "true" : "false",
-      target_run.c_str(), elapsed);
+      learner_done.c_str(), target_run.c_str(), elapsed);
   std::fflush(stdout);
   return rqf::Status::Ok();
 }

@@ -2,7 +2,7 @@
 # Table I. The script and its modules are copied into this build folder; build/tools/report/rqf-report runs.
 set(RQF_REPORT_MODULES textproto.py seed_statistics.py run_data.py paper_table.py paper_settings.py figures.py table1.py
                        learner_curves.py ablation_table.py strength_table.py recovery.py run_groups.py videos.py claims.py
-                       readings.py)
+                       readings.py run_notes.py)
 foreach(module ${RQF_REPORT_MODULES})
   configure_file(${module} ${CMAKE_CURRENT_BINARY_DIR}/${module} COPYONLY)
 endforeach()

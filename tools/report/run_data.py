@@ -11,6 +11,7 @@ import textproto
 RUN_ID_FILE = "run_id"
 CONFIG_FILE = "config.textproto"
 EVAL_FILE = "eval.csv"
+EVAL_MISSED_FILE = "eval_missed.csv"  # the rounds the learner could not run, with the reason (may be absent)
 LEARNER_LOG = "learner.log"
 LEARNER_CSV = "learner.csv"
 DEFAULT_AGENTS = 4  # the multi-agent Ant "4x2", the one task a config describes: one agent per leg
@@ -106,7 +107,9 @@ class RunData:
         self.total_episodes = int(self.config.first("total_training_episodes", 0))
         self.final_test_episodes = int(self.config.path("evaluation.final_test_episodes", 0))
         self.malfunctions = malfunction_episodes(self.config)
+        self.every_episodes = int(self.config.path("evaluation.every_episodes", 100))  # the schema's default
         self.rounds = self._read_eval()
+        self.missed = self._read_missed()
         self.agents, self.agents_source = agent_count(self.run_dir)
         # A run directory of CSVs alone (docs/results/) has no learner.log: there the end-of-training final test
         # in eval.csv says that the run reached its end.
@@ -127,6 +130,30 @@ class RunData:
                 return [EvalRound(row) for row in reader]
             except (TypeError, ValueError) as e:
                 raise RunDirError(f"{path}: malformed row: {e}") from e
+
+    def _read_missed(self):
+        """{global_episode: reason} of eval_missed.csv (empty without the file)."""
+        path = os.path.join(self.run_dir, EVAL_MISSED_FILE)
+        if not os.path.isfile(path):
+            return {}
+        with open(path, newline="", encoding="utf-8") as f:
+            try:
+                return {int(row["global_episode"]): row.get("reason", "") for row in csv.DictReader(f)}
+            except (KeyError, TypeError, ValueError) as e:
+                raise RunDirError(f"{path}: malformed row: {e}") from e
+
+    def missing_periodic_rounds(self):
+        """The training episodes at which a periodic round fell due and eval.csv has none: every every_episodes
+        up to the end of training (the learner leaves the round due at the very end to the final test) in a
+        complete run, up to its last periodic round in one still going or stopped."""
+        if self.every_episodes <= 0:
+            return []
+        have = {r.global_episode for r in self.periodic_rounds()}
+        if self.complete:
+            last = self.total_episodes - (1 if self.final_test_episodes > 0 else 0)
+        else:
+            last = max(have, default=0)
+        return [e for e in range(self.every_episodes, last + 1, self.every_episodes) if e not in have]
 
     @property
     def name(self):

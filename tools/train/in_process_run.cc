@@ -158,6 +158,11 @@ StatusOr<InProcessResult> RunInProcess(const config::RunConfig& config, const In
     const int64_t ran = engine->RunPendingUpdates(16);
     if (ran == 0) engine->WaitForPendingUpdate(std::chrono::milliseconds(1));
     if (auto params = engine->MaybeWeights()) offer_weights(*params);
+    if (auto again = engine->TakeRepublication()) {  // an evaluation round's older pinned version
+      for (size_t i = size_t(num_train); i < workers.size(); ++i) {
+        if (Status s = workers[i]->OfferWeights(*again); !s.ok()) spdlog::error("in-process: {}", s.ToString());
+      }
+    }
     const auto after = std::chrono::steady_clock::now();
     if (engine->ReissueStalledEvalRound(after)) {
       control = engine->ControlState();

@@ -271,6 +271,52 @@ TEST_F(LaunchTest, ActorKilledWithSigkillIsRestartedWithCurrentWeightsAndTheRunC
   EXPECT_GE(train.rows.size(), 400u);
 }
 
+// Issue 30: the eval actor SIGKILLed mid-run. Its round used to be issued again with later weights and the
+// rounds due meanwhile vanished from eval.csv. Now every periodic round due is in eval.csv or in eval_missed.csv
+// with its reason, no periodic round measures weights from after the episode it is filed under, and both final
+// tests ran.
+TEST_F(LaunchTest, EvalActorKilledWithSigkillLosesNoRoundSilentlyAndNoRoundMeasuresLaterWeights) {
+  ChildProcess launch(LaunchArgs({"total_training_episodes=400", "schedule.event[0].at_episode=200"}));
+  ASSERT_TRUE(launch.running());
+  const std::optional<pid_t> pid = WaitForPid("actor-eval-0.log", "joined", 1, seconds(60));
+  ASSERT_TRUE(pid.has_value());
+  ASSERT_TRUE(WaitForEpisodes(50, seconds(120)));
+  ASSERT_EQ(kill(*pid, SIGKILL), 0);
+  const std::string final_line = launch.WaitForLine("{\"event\":\"final\"", seconds(300));
+  ASSERT_FALSE(final_line.empty());
+  EXPECT_EQ(launch.Wait(seconds(30)), 0);
+  std::printf("[ MEASURED ] %s\n", final_line.c_str());
+  EXPECT_EQ(JsonBool(final_line, "completed"), true);
+  EXPECT_EQ(JsonInt(final_line, "actor_restarts"), 1);
+  EXPECT_EQ(LinesStartingWith(Log("actor-eval-0.log"), "{\"event\":\"joined\"").size(), 2u);
+  const auto learner_final = LinesStartingWith(Log("learner.stderr.log"), "{\"event\":\"final\"");
+  ASSERT_EQ(learner_final.size(), 1u);
+  std::printf("[ MEASURED ] learner: %s\n", learner_final[0].c_str());
+
+  const Csv eval = ReadCsv(run_dir_ / "eval.csv");
+  ASSERT_GE(eval.Column("weights_episode"), 0);
+  std::map<long long, int> periodic_at, final_at;
+  for (size_t i = 0; i < eval.rows.size(); ++i) {
+    const long long due = eval.Int(i, "global_episode");
+    const bool final_test = eval.Int(i, "final_test") != 0;
+    (final_test ? final_at : periodic_at)[due]++;
+    // A periodic round measures the policy of the episode it is filed under (pinned when it fell due).
+    if (!final_test) EXPECT_LE(eval.Int(i, "weights_episode"), due) << "round " << eval.Int(i, "round");
+  }
+  EXPECT_EQ(final_at, (std::map<long long, int>{{200, 1}, {400, 1}}));
+  std::map<long long, int> missed_at;
+  const Csv missed = ReadCsv(run_dir_ / "eval_missed.csv");  // absent (no rows) when none was missed
+  for (size_t i = 0; i < missed.rows.size(); ++i) {
+    missed_at[missed.Int(i, "global_episode")]++;
+    EXPECT_GT(missed.rows[i].at(size_t(missed.Column("reason"))).size(), 10u);
+  }
+  // Rounds fall due every 20 episodes; the one at 400 is the end's final test.
+  for (long long due = 20; due < 400; due += 20) {
+    EXPECT_EQ(periodic_at[due] + missed_at[due], 1) << "the round due at episode " << due;
+  }
+  EXPECT_EQ(JsonInt(learner_final[0], "eval_rounds_missed"), (long long)missed.rows.size());
+}
+
 TEST_F(LaunchTest, LearnerKilledWithSigkillResumesFromItsCheckpointAndTheActorsFollowWithoutRestart) {
   ChildProcess launch(LaunchArgs({"total_training_episodes=400", "schedule.event[0].at_episode=200"}));
   ASSERT_TRUE(launch.running());

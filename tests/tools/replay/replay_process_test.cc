@@ -22,6 +22,8 @@
 #include "common/transport/participant.h"
 #include "common/transport/writer.h"
 #include "idl/command.h"
+#include "idl/control.h"
+#include "idl/episode_report.h"
 #include "tests/integration/child_process.h"
 #include "tests/integration/json_fields.h"
 #include "tests/tools/replay/replay_fixture.h"
@@ -43,6 +45,7 @@
 namespace rqf {
 namespace {
 
+using json_fields::JsonBool;
 using json_fields::JsonNumber;
 using json_fields::JsonString;
 
@@ -302,6 +305,8 @@ void ReplayProcessTest::ExpectLockstepLearnerMatchesOffline(OfflineReplayResult*
   // episode 12 falls between transition batches), so that it does what the offline replay does.
   const std::string replayed = ReplayIntoDds({"--retarget-run", "--pace", "lockstep"});
   EXPECT_EQ(JsonString(replayed, "run_id"), run_id);
+  // The small run's records hold no eval episodes: the end-of-phase test at episode 12 waits, and the replay says so.
+  EXPECT_EQ(JsonBool(replayed, "learner_done"), false) << replayed;
   // Acknowledged samples are in the learner's readers; it ingests them within milliseconds.
   std::this_thread::sleep_for(std::chrono::seconds(2));
   ASSERT_EQ(kill(learner.pid(), SIGINT), 0);
@@ -326,6 +331,78 @@ void ReplayProcessTest::ExpectLockstepLearnerMatchesOffline(OfflineReplayResult*
   ASSERT_TRUE(status.ok()) << status.ToString();
   EXPECT_EQ((*restored)->Stats().updates, offline->updates);
   EXPECT_EQ(WeightsHash((*restored)->CurrentWeights()), offline->weights_hash);
+}
+
+// The small run's records with its evaluation rounds answered, as a recording of a whole lockstep run holds them:
+// wherever an engine fed the records so far has a round active, the round's episodes follow (an eval actor's
+// reports with the round id and the pinned version).
+std::vector<recording::Record> RecordsWithTheirEvalRounds(const std::filesystem::path& scratch) {
+  const std::vector<recording::Record> training = testing::SmallRunRecords(/*episodes_per_actor=*/12);
+  std::vector<recording::Record> records;
+  uint64_t answered = 0;
+  for (size_t next = 0; next <= training.size();) {
+    std::filesystem::remove(scratch);
+    testing::WriteSmallRunRecording(scratch, records);
+    std::unique_ptr<LearnerEngine> engine;
+    EXPECT_TRUE(ReplaySmallRunOffline(scratch, &engine).ok());
+    const EvalRequest round = engine->ControlState().eval_request();
+    if (round.round_id() > answered) {
+      for (uint32_t e = 0; e < round.episodes(); ++e) {
+        EpisodeReport report;
+        report.run_id(testing::kReplayRunId);
+        report.actor_id(2);
+        report.role(kRoleEval);
+        report.policy_version(round.pinned_version());
+        report.eval_round_id(round.round_id());
+        report.global_episode(-1);
+        report.episode_return(1.0f + float(e));
+        report.length(20);
+        recording::Record record;
+        *record.mutable_episode() = ToRecording(report);
+        records.push_back(record);
+      }
+      answered = round.round_id();
+      continue;  // a queued round may be next
+    }
+    if (next == training.size()) break;
+    records.push_back(training[next++]);
+  }
+  for (size_t i = 0; i < records.size(); ++i) records[i].set_receive_time_ns(int64_t(i) * 1000000);
+  return records;
+}
+
+// Issue 30: a learner fed by rqf-replay --pace lockstep never ended. Fed a recording that holds the run's
+// evaluation rounds, it ends by itself when the recording ends, as the offline replay does.
+TEST_F(ReplayProcessTest, ALearnerFedAWholeRunInLockstepEndsByItselfWhenTheRecordingEnds) {
+  const std::vector<recording::Record> records = RecordsWithTheirEvalRounds(dir_ / "scratch.rqfrec");
+  testing::WriteSmallRunRecording(original_, records);
+  std::unique_ptr<LearnerEngine> offline_engine;
+  const auto offline = ReplaySmallRunOffline(original_, &offline_engine);
+  ASSERT_TRUE(offline.ok()) << offline.status().ToString();
+  ASSERT_TRUE(offline_engine->done()) << "the records hold every round the run has";
+  const LearnerStats offline_stats = offline_engine->Stats();
+  ASSERT_EQ(offline_stats.final_tests_done, 2);
+
+  std::vector<std::string> learner_args = {RQF_LEARNER_BINARY, "--config", testing::SmokeConfigPath(), "--run-dir",
+                                           (dir_ / "learner_run").string()};
+  for (const std::string& o : testing::SmallRunOverrides()) {
+    learner_args.push_back("--set");
+    learner_args.push_back(o);
+  }
+  for (const std::string& a : DdsArgs()) learner_args.push_back(a);
+  ChildProcess learner(learner_args);
+  ASSERT_FALSE(learner.WaitForLine("{\"event\":\"ready\"", seconds(30)).empty()) << learner.output();
+  const std::string replayed = ReplayIntoDds({"--retarget-run", "--pace", "lockstep"});
+  EXPECT_EQ(JsonBool(replayed, "learner_done"), true) << replayed;
+  const std::string final_line = learner.WaitForLine("{\"event\":\"final\"", seconds(30));
+  ASSERT_FALSE(final_line.empty()) << "the learner did not end by itself: " << learner.output();
+  EXPECT_EQ(learner.Wait(seconds(30)), 0);
+  std::printf("[ MEASURED ] learner: %s\n", final_line.c_str());
+  EXPECT_EQ(JsonBool(final_line, "done"), true);
+  EXPECT_EQ(JsonBool(final_line, "stopped_by_request"), false);
+  EXPECT_EQ(JsonNumber(final_line, "eval_rounds_done").value_or(-1), double(offline_stats.eval_rounds_done));
+  EXPECT_EQ(JsonNumber(final_line, "final_tests_done").value_or(-1), double(offline_stats.final_tests_done));
+  EXPECT_EQ(JsonNumber(final_line, "updates").value_or(-1), double(offline->updates));
 }
 
 TEST_F(ReplayProcessTest, LearnerFedThroughDdsEndsWithTheWeightsOfTheOfflineReplay) {

@@ -20,6 +20,7 @@ import paper_settings  # noqa: E402
 import recovery  # noqa: E402
 import run_data  # noqa: E402
 import run_groups  # noqa: E402
+import run_notes  # noqa: E402
 import seed_statistics  # noqa: E402
 import table1  # noqa: E402
 import textproto  # noqa: E402
@@ -456,6 +457,34 @@ class RunCompletenessTest(unittest.TestCase):
             self.assertFalse(run_data.RunData(os.path.join(tmp, "stopped")).complete)
             # With a log, the log decides.
             self.assertFalse(run_data.RunData(os.path.join(tmp, "logged")).complete)
+
+
+class MissingRoundsTest(unittest.TestCase):
+    """Issue 30: rounds that fell due and have no eval.csv row are counted per run, with eval_missed.csv's reasons."""
+
+    def test_every_due_round_without_a_row_is_counted_and_those_listed_by_the_learner_say_so(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            # every_episodes 100 (the default), 500 episodes: rounds due at 100..400, the end's is the final test.
+            run = os.path.join(tmp, "gaps")
+            write_run_dir(run, [(100, False), (400, False), (500, True)])
+            with open(os.path.join(run, "config.textproto"), "w") as f:
+                f.write("total_training_episodes: 500\nevaluation { final_test_episodes: 10 }\n")
+            with open(os.path.join(run, "eval_missed.csv"), "w") as f:
+                f.write("global_episode,version,reason\n200,7,the round due at episode 300 fell due first\n")
+            data = run_data.RunData(run)
+            self.assertTrue(data.complete)
+            self.assertEqual(data.missing_periodic_rounds(), [200, 300])
+            self.assertEqual(data.missed, {200: "the round due at episode 300 fell due first"})
+            notes = run_notes.missing_data_notes({"RQF": [data]})
+            self.assertIn("RQF-seed0: 2 periodic evaluation round(s) missing from eval.csv (due at episodes 200, 300); "
+                          "1 listed with the reason in eval_missed.csv", notes)
+
+    def test_a_run_still_going_counts_only_up_to_its_last_round(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            write_run_dir(os.path.join(tmp, "live"), [(100, False), (300, False)])
+            self.assertEqual(run_data.RunData(os.path.join(tmp, "live")).missing_periodic_rounds(), [200])
+            write_run_dir(os.path.join(tmp, "whole"), [(100, False), (200, True)])
+            self.assertEqual(run_data.RunData(os.path.join(tmp, "whole")).missing_periodic_rounds(), [])
 
 
 class RunAgentsTest(unittest.TestCase):
