@@ -2,6 +2,7 @@
 
 #include <fcntl.h>
 #include <sys/stat.h>
+#include <sys/statvfs.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -126,6 +127,20 @@ void AtomicFileWriter::Abandon() {
   if (fd_ < 0) return;
   ::close(std::exchange(fd_, -1));
   ::unlink(temp_path_.c_str());
+}
+
+bool IsDiskFull(const Status& status) {
+  if (status.code() != StatusCode::kIoError) return false;
+  for (const int error : {ENOSPC, EDQUOT}) {
+    if (status.message().find(std::strerror(error)) != std::string::npos) return true;
+  }
+  return false;
+}
+
+int64_t FreeBytes(const std::filesystem::path& path) {
+  struct statvfs fs {};
+  if (::statvfs(path.c_str(), &fs) != 0) return -1;
+  return int64_t(fs.f_bavail) * int64_t(fs.f_frsize);
 }
 
 Status WriteFileAtomically(const std::filesystem::path& path, std::string_view contents) {

@@ -10,6 +10,7 @@
 // committing to the same path concurrently leave one of the two complete files.
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
 #include <string>
 #include <string_view>
@@ -17,6 +18,14 @@
 #include "common/status.h"
 
 namespace rqf {
+
+// True iff `status` is a write that failed because the file system is full (ENOSPC, or EDQUOT: a quota): an
+// error no retry cures until space is freed. Recognised by the system's message for the errno, which every
+// kIoError of this project's writers carries (WriteFileAtomically, AtomicFileWriter, CsvWriter).
+bool IsDiskFull(const Status& status);
+
+// Bytes that an unprivileged writer may still put on the file system holding `path` (statvfs); -1 if unknown.
+int64_t FreeBytes(const std::filesystem::path& path);
 
 // Replaces `path` with `contents` atomically (see above). The folder must exist.
 // Errors: kIoError naming the path and the failing system call.

@@ -115,7 +115,9 @@ Status CsvWriter::AppendRow(const std::vector<std::string>& fields) {
     std::abort();
   }
   if (file_ == nullptr) return IoError(path_.string() + " is not open");
-  if (std::fputs(JoinRow(fields).c_str(), file_) < 0) return IoError("cannot write " + path_.string());
+  if (std::fputs(JoinRow(fields).c_str(), file_) < 0) {
+    return IoError("cannot write " + path_.string() + ": " + std::strerror(errno));
+  }
   return Status::Ok();
 }
 

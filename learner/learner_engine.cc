@@ -8,6 +8,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include "common/atomic_file.h"
 #include "common/blas_threads.h"
 #include "common/config/config_hash.h"
 #include "common/process/json_line.h"
@@ -158,7 +159,9 @@ void LearnerEngine::RefreshUpdateGraphLocked() {
 }
 
 void LearnerEngine::ReportMetricsError(const Status& status) const {
-  if (!status.ok()) spdlog::error("learner: metrics: {}", status.ToString());
+  if (status.ok()) return;
+  spdlog::error("learner: metrics: {}", status.ToString());
+  if (IsDiskFull(status)) disk_full_.store(true);
 }
 
 std::optional<RejectReason> LearnerEngine::Ingest(const TransitionBatch& batch) {

@@ -33,6 +33,7 @@
 // for one learner thread (they are safe, but serialise). Restore must be called before anything else.
 #pragma once
 
+#include <atomic>
 #include <chrono>
 #include <cstdint>
 #include <filesystem>
@@ -240,6 +241,9 @@ class LearnerEngine {
   Control ControlState() const;
   LearnerStats Stats() const;
   bool done() const;
+  // True once a metrics write failed because the disk is full (IsDiskFull, common/atomic_file.h): no retry cures
+  // that, so the learner process stops (the run resumes from its newest checkpoint once space is freed).
+  bool disk_full() const { return disk_full_.load(); }
 
   // Writes a checkpoint if learner.checkpoint_every_updates updates passed since the last one. At the end of a
   // phase, once its final test is queued (training is frozen until the test is done), it also writes the
@@ -269,6 +273,7 @@ class LearnerEngine {
   // The run's config hash (ConfigHash of the resolved config), carried by every sample.
   uint64_t config_hash() const { return config_hash_; }
   const std::string& run_id() const { return options_.run_id; }
+  const std::filesystem::path& run_dir() const { return options_.run_dir; }
   const config::RunConfig& config() const { return config_; }
   // The team's networks. REQUIRES: no update running concurrently (tests, after the inputs).
   const std::vector<AgentNetworks<float>>& team() const { return team_learner_.team(); }
@@ -311,7 +316,9 @@ class LearnerEngine {
   // REQUIRES: mu_ held. Applies a checked request other than checkpoint; returns what was done.
   std::string ApplyRequestLocked(const OperatorRequest& request);
   std::string StatusJsonLocked() const;  // REQUIRES: mu_ held
+  // Logs a failed metrics write; a full disk sets disk_full().
   void ReportMetricsError(const Status& status) const;
+  mutable std::atomic<bool> disk_full_{false};
   Params WeightsLocked(uint64_t version) const;  // REQUIRES: update_mu_ held
 
   const config::RunConfig config_;

@@ -79,14 +79,15 @@ void PrintFinalLine(const rqf::LearnerProcessSummary& s, uint64_t weights_hash) 
   }
   episodes_rejected += "}";
   std::printf(
-      "{\"event\":\"final\",\"done\":%s,\"stopped_by_request\":%s,\"updates\":%lld,\"env_steps\":%lld,"
+      "{\"event\":\"final\",\"done\":%s,\"stopped_by_request\":%s,\"disk_full\":%s,\"updates\":%lld,\"env_steps\":%lld,"
       "\"replay_size\":%lld,\"global_episodes\":%lld,\"weights_version\":%llu,\"weights_published\":%lld,"
       "\"eval_rounds_done\":%lld,\"final_tests_done\":%lld,\"eval_rounds_missed\":%lld,"
       "\"eval_rounds_reissued\":%lld,\"weights_republished\":%lld,\"batches_received\":%lld,"
       "\"episodes_received\":%lld,\"episodes_rejected_total\":%lld,\"rejected_total\":%lld,"
       "\"rejected_by_reason\":%s,\"episodes_rejected\":%s,\"heartbeats_received\":%lld,"
       "\"weights_ack_timeouts\":%lld,\"env_steps_lost\":%lld,\"first_batch_s\":%.3f,\"streaming_s\":%.3f,\"weights_hash\":\"%016llx\"}\n",
-      s.stats.done ? "true" : "false", s.stopped_by_request ? "true" : "false", (long long)s.stats.updates,
+      s.stats.done ? "true" : "false", s.stopped_by_request ? "true" : "false", s.disk_full ? "true" : "false",
+      (long long)s.stats.updates,
       (long long)s.stats.env_steps, (long long)s.stats.replay_size, (long long)s.stats.global_episodes,
       (unsigned long long)s.stats.weights_version, (long long)s.stats.weights_published,
       (long long)s.stats.eval_rounds_done, (long long)s.stats.final_tests_done,

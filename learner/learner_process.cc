@@ -8,6 +8,8 @@
 
 #include <spdlog/spdlog.h>
 
+#include "common/atomic_file.h"
+
 namespace rqf {
 namespace {
 
@@ -344,7 +346,8 @@ Status LearnerProcess::Run() {
   status_thread_ = std::thread(&LearnerProcess::StatusLoop, this);
 
   Clock::time_point last_checkpoint_error{};
-  while (!stop_requested_.load() && !engine_->done()) {
+  bool checkpoint_disk_full = false;
+  while (!stop_requested_.load() && !engine_->done() && !engine_->disk_full() && !checkpoint_disk_full) {
     if (engine_->WaitForPendingUpdate(milliseconds(5))) {
       engine_->RunPendingUpdates(options_.max_updates_per_iteration);
     }
@@ -359,16 +362,28 @@ Status LearnerProcess::Run() {
     MaybePublishControl(now);
     if (now - last_heartbeat_ >= options_.heartbeat_period) PublishHeartbeat(ProcessState::kRunning);
     if (Status status = engine_->MaybeCheckpoint(); !status.ok()) {
-      if (now - last_checkpoint_error >= std::chrono::seconds(10)) {
-        spdlog::error("learner: checkpoint failed (the run goes on): {}", status.ToString());
+      checkpoint_disk_full = IsDiskFull(status);
+      if (checkpoint_disk_full || now - last_checkpoint_error >= std::chrono::seconds(10)) {
+        spdlog::error("learner: checkpoint failed{}: {}", checkpoint_disk_full ? "" : " (the run goes on)",
+                      status.ToString());
         last_checkpoint_error = now;
       }
     }
     if (now - last_log_ >= options_.log_period) LogProgress("progress");
   }
-  stopped_by_request_ = !engine_->done();
+  disk_full_ = engine_->disk_full() || checkpoint_disk_full;
+  stopped_by_request_ = !engine_->done() && !disk_full_;
   ended_ = Clock::now();
-  spdlog::info("learner: {}; stopping", stopped_by_request_ ? "stop requested" : "the run is complete");
+  if (disk_full_) {
+    // No retry cures it, and what is on disk is whole: the newest checkpoint, and rows that a resume cuts back to it.
+    spdlog::critical(
+        "learner: the disk holding {} is full: the learner stops now. Free space, then resume the run (rqf-launch "
+        "--resume --run-dir {}): it goes on from its newest checkpoint, the rows written after it are dropped and "
+        "redone",
+        engine_->run_dir().string(), engine_->run_dir().string());
+  } else {
+    spdlog::info("learner: {}; stopping", stopped_by_request_ ? "stop requested" : "the run is complete");
+  }
 
   // Tell every process to finish, and give the message a bounded time to arrive.
   Control final_control = engine_->ControlState();
@@ -382,6 +397,12 @@ Status LearnerProcess::Run() {
   StopReaders();
 
   Status result;
+  if (disk_full_) {
+    (void)engine_->FlushMetrics();  // what still fits
+    LogProgress("final");
+    return IoError("the disk holding " + engine_->run_dir().string() + " is full (" +
+                   std::to_string(FreeBytes(engine_->run_dir())) + " bytes free): stopped without a final checkpoint");
+  }
   StatusOr<std::filesystem::path> checkpoint = engine_->WriteCheckpoint();
   if (checkpoint.ok()) {
     spdlog::info("learner: final checkpoint {}", checkpoint->string());
@@ -415,6 +436,7 @@ LearnerProcessSummary LearnerProcess::Summary() const {
     summary.streaming_s = Seconds(ended_ - first_batch_);
   }
   summary.stopped_by_request = stopped_by_request_;
+  summary.disk_full = disk_full_;
   return summary;
 }
 

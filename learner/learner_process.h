@@ -73,6 +73,7 @@ struct LearnerProcessSummary {
   // from it to the end of training, s; 0 when no batch came. env_steps / streaming_s is the steady rate.
   double first_batch_s = 0, streaming_s = 0;
   bool stopped_by_request = false;  // a signal, not the end of the run
+  bool disk_full = false;           // stopped because a write found the disk full (exit 1)
 };
 
 class LearnerProcess {
@@ -141,6 +142,7 @@ class LearnerProcess {
   int64_t control_published_ = 0;
   int64_t commands_received_ = 0;
   bool stopped_by_request_ = false;
+  bool disk_full_ = false;
   std::chrono::steady_clock::time_point started_{}, ended_{};
   std::chrono::steady_clock::time_point first_batch_{};  // written once by the transitions thread, read after it has joined
 

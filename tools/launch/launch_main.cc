@@ -174,6 +174,7 @@ void PrintFinalLine(const rqf::LaunchSummary& s, const rqf::Status& status) {
       .Add("ok", status.ok())
       .Add("completed", s.completed)
       .Add("stopped_by_request", s.stopped_by_request)
+      .Add("disk_full", s.disk_full)
       .Add("actor_restarts", s.actor_restarts)
       .Add("learner_restarts", s.learner_restarts)
       .Add("global_episodes", s.last_progress.global_episodes)

@@ -10,6 +10,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include "common/atomic_file.h"
 #include "common/config/config_loader.h"
 #include "common/transport/heartbeat.h"
 #include "common/transport/reader.h"
@@ -17,6 +18,10 @@
 
 namespace rqf {
 namespace {
+
+// A learner that dies with less free space than this on its run directory's disk died of a full disk (or would die
+// again of it): it is not restarted.
+constexpr int64_t kDiskFullBytes = 1 << 20;
 
 using std::chrono::milliseconds;
 using Clock = std::chrono::steady_clock;
@@ -357,6 +362,21 @@ Status Launcher::Run() {
       if (!exit->signalled && exit->code == 2) {
         failure = InvalidArgumentError("the learner failed with a usage or config error (see " +
                                        learner_.log_file.string() + ")");
+        break;
+      }
+      // A full disk: a resumed learner could not write either. Its final line says so (its log may not).
+      for (int i = 0; i < 50 && !exit->signalled && !final_line; ++i) {
+        if ((final_line = learner_.process->FindLine("{\"event\":\"final\""))) break;
+        std::this_thread::sleep_for(milliseconds(10));
+      }
+      const int64_t free_bytes = FreeBytes(run_dir_);
+      if ((final_line && final_line->find("\"disk_full\":true") != std::string::npos) ||
+          (free_bytes >= 0 && free_bytes < kDiskFullBytes)) {
+        summary_.disk_full = true;
+        failure = IoError("the disk holding " + run_dir_.string() + " is full (" + std::to_string(free_bytes) +
+                          " bytes free): the learner stopped (" + exit->ToString() +
+                          ") and is not restarted. Free space, then rqf-launch --resume --run-dir " +
+                          run_dir_.string() + ": the run goes on from its newest checkpoint");
         break;
       }
       if (summary_.learner_restarts >= options_.max_learner_restarts) {

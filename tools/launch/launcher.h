@@ -8,7 +8,9 @@
 //       restart_delay, at most max_restarts times per actor; the restart is logged. Exit code 2 (a config
 //       error) is not retried: the run is stopped and the launcher exits 2.
 //     - a learner that dies is restarted with --resume (same run id, from its newest checkpoint) at most
-//       max_learner_restarts times; the actors keep running and follow it.
+//       max_learner_restarts times; the actors keep running and follow it. Not one that stopped because the
+//       run directory's disk is full (its final line's disk_full, or under 1 MiB free there): the run stops at
+//       once, saying so and how to resume once space is freed (exit 1).
 //     - the learner exiting 0 is the end of the run: the actors (told to stop on rqf/control) are given
 //       actor_stop_timeout to exit, then SIGTERM, then SIGKILL.
 //   stop (RequestStop, e.g. Ctrl-C): SIGTERM to the learner first (it writes a checkpoint, tells the actors
@@ -73,6 +75,7 @@ struct LaunchSummary {
   std::filesystem::path run_dir;
   bool completed = false;          // the learner finished the run (exit 0, not stopped)
   bool stopped_by_request = false;
+  bool disk_full = false;  // the learner stopped because the run directory's disk is full (not restarted)
   int actor_restarts = 0;
   int learner_restarts = 0;
   ProgressSnapshot last_progress;

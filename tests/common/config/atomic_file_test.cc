@@ -5,7 +5,9 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <chrono>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -101,6 +103,21 @@ TEST_F(AtomicFileTest, MovedWriterCommitsOnceAndTheMovedFromOneIsInert) {
   ASSERT_TRUE(other.Commit().ok());
   EXPECT_EQ(ReadAll(dir_ / "moved"), "payload");
   EXPECT_THAT(Entries(), ::testing::ElementsAre("moved"));
+}
+
+// The learner stops on a full disk instead of going on past failed writes (issue 30): it knows one by the errno's
+// message in the writers' kIoError.
+TEST(DiskFullTest, AWriteThatFoundNoSpaceIsADiskFullAndOtherFailuresAreNot) {
+  EXPECT_TRUE(IsDiskFull(IoError(std::string("write to '/r/ckpt.tmp-x': ") + std::strerror(ENOSPC))));
+  EXPECT_TRUE(IsDiskFull(IoError(std::string("cannot flush /r/train.csv: ") + std::strerror(EDQUOT))));
+  EXPECT_FALSE(IsDiskFull(IoError(std::string("open '/r/x': ") + std::strerror(EACCES))));
+  EXPECT_FALSE(IsDiskFull(InvalidArgumentError(std::strerror(ENOSPC)))) << "only a failed write";
+  EXPECT_FALSE(IsDiskFull(Status::Ok()));
+}
+
+TEST(DiskFullTest, FreeBytesAreThoseOfTheFileSystemHoldingThePath) {
+  EXPECT_GT(FreeBytes(std::filesystem::temp_directory_path()), 0);
+  EXPECT_EQ(FreeBytes("/no/such/folder/rqf"), -1);
 }
 
 TEST_F(AtomicFileTest, MissingFolderIsAnIoErrorNamingThePath) {

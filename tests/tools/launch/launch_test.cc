@@ -317,6 +317,51 @@ TEST_F(LaunchTest, EvalActorKilledWithSigkillLosesNoRoundSilentlyAndNoRoundMeasu
   EXPECT_EQ(JsonInt(learner_final[0], "eval_rounds_missed"), (long long)missed.rows.size());
 }
 
+// Issue 30: when the disk filled mid-run the learner went on past a failed checkpoint, died at the end, and the
+// launcher spent minutes restarting it before it said "the learner did not start". Now the run stops at once and
+// says that the disk is full; once space is freed, --resume completes the run with every episode in train.csv.
+// The run directory is a 2 MiB tmpfs in a mount namespace of the test's own (unshare); the folder is copied out
+// after rqf-launch exits, as an operator would move it to a disk with room.
+TEST_F(LaunchTest, AFullDiskStopsTheRunAtOnceSayingSoAndAResumeWithRoomCompletesIt) {
+  const std::filesystem::path mount_point = run_dir_.string() + "_tmpfs";
+  std::filesystem::create_directories(mount_point);
+  const std::filesystem::path inside = mount_point / "run";
+  std::vector<std::string> launch = LaunchArgs({});
+  for (size_t i = 0; i + 1 < launch.size(); ++i) {
+    if (launch[i] == "--run-dir") launch[i + 1] = inside.string();
+  }
+  std::string command = "mount -t tmpfs -o size=2m tmpfs '" + mount_point.string() + "' || exit 77;";
+  for (const std::string& a : launch) command += " '" + a + "'";
+  command += "; rc=$?; cp -a '" + inside.string() + "' '" + run_dir_.string() + "'; exit $rc";
+  const auto start = Clock::now();
+  ChildProcess full({"/usr/bin/unshare", "--mount", "--map-root-user", "--", "/bin/sh", "-c", command});
+  const std::string final_line = full.WaitForLine("{\"event\":\"final\"", seconds(180));
+  const int code = full.Wait(seconds(60));
+  std::filesystem::remove(mount_point);
+  if (code == 77 || (final_line.empty() && full.output().find("mount") != std::string::npos)) {
+    GTEST_SKIP() << "no mount namespace with a tmpfs here (unshare --mount --map-root-user): " << full.output();
+  }
+  ASSERT_FALSE(final_line.empty()) << full.output();
+  std::printf("[ MEASURED ] %s\n", final_line.c_str());
+  EXPECT_EQ(code, 1) << "a runtime failure";
+  EXPECT_EQ(JsonBool(final_line, "disk_full"), true);
+  EXPECT_EQ(JsonBool(final_line, "completed"), false);
+  EXPECT_EQ(JsonInt(final_line, "learner_restarts"), 0) << "a full disk is not cured by a restart";
+  EXPECT_LT(Clock::now() - start, seconds(120));
+  const auto learner_final = LinesStartingWith(Log("learner.stderr.log"), "{\"event\":\"final\"");
+  if (!learner_final.empty()) EXPECT_EQ(JsonBool(learner_final[0], "disk_full"), true);
+
+  // Room again (the copy on the test's disk): the resume completes the run.
+  ChildProcess resume(LaunchArgs({}, /*resume=*/true));
+  const std::string resumed = resume.WaitForLine("{\"event\":\"final\"", seconds(180));
+  ASSERT_FALSE(resumed.empty());
+  EXPECT_EQ(resume.Wait(seconds(30)), 0);
+  EXPECT_EQ(JsonBool(resumed, "completed"), true) << resumed;
+  const Csv train = ReadCsv(run_dir_ / "train.csv");
+  ExpectEpisodesNumberedWithoutGaps(train);
+  EXPECT_GE(train.rows.size(), 80u);
+}
+
 TEST_F(LaunchTest, LearnerKilledWithSigkillResumesFromItsCheckpointAndTheActorsFollowWithoutRestart) {
   ChildProcess launch(LaunchArgs({"total_training_episodes=400", "schedule.event[0].at_episode=200"}));
   ASSERT_TRUE(launch.running());
