@@ -11,6 +11,7 @@
 //   {"event":"final",...}   at exit (env steps, batches and episodes sent, weights applied, learners seen)
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <filesystem>
@@ -46,14 +47,16 @@ struct Flags {
   std::string log_level = "info";
   std::string log_file;
   double wait_for_learner_s = 0;
+  double rejoin_after_s = 30;
   int heartbeat_ms = 500;
   int log_period_ms = 5000;
 };
 
-void PrintFinalLine(const rqf::ActorProcessSummary& s, const std::string& role) {
+void PrintFinalLine(const rqf::ActorProcessSummary& s, const std::string& role, int participants) {
   rqf::JsonLine line;
   line.Add("event", "final")
       .Add("role", role)
+      .Add("participants_created", participants)
       .Add("actor_id", s.actor_id)
       .Add("run_id", s.run_id)
       .Add("stopped_by_request", s.stopped_by_request)
@@ -103,24 +106,45 @@ rqf::Status RunActor(const Flags& flags, const CLI::App& app) {
   rqf::transport::ParticipantOptions dds = rqf::ParticipantOptionsFromConfig(config.transport(), name);
   rqf::transport::OverrideFromGivenFlags(app, flags.dds, &dds);
 
-  RQF_ASSIGN_OR_RETURN(std::unique_ptr<rqf::ActorProcess> process,
-                       rqf::ActorProcess::Create(config, dds, options));
-
-  const rqf::StopSignalWatcher watcher([&](int signal) {
-    spdlog::info("{}: received signal {}", name, signal);
-    process->RequestStop();
-  });
-  const rqf::Status status = process->Run([&](const std::string& run_id, uint32_t actor_id) {
-    rqf::JsonLine()
-        .Add("event", "joined")
-        .Add("run_id", run_id)
-        .Add("actor_id", actor_id)
-        .Add("role", flags.role)
-        .Add("pid", int(getpid()))
-        .Print();
-  });
-  PrintFinalLine(process->Summary(), flags.role);
-  return status;
+  // Fast DDS 2.9's TCP transport does not recover from a failed first connection (a logical-port request left
+  // unanswered: "add_logical_port_response, but the transaction id wasn't registered"): an actor that hears no
+  // learner within --rejoin-after-s starts over with a new participant, until --wait-for-learner-s is spent.
+  using Clock = std::chrono::steady_clock;
+  const auto rejoin = std::chrono::milliseconds(int64_t(flags.rejoin_after_s * 1000));
+  const auto give_up_at = flags.wait_for_learner_s > 0 ? Clock::now() + options.wait_for_learner : Clock::time_point::max();
+  for (int participants = 1;; ++participants) {
+    if (rejoin.count() > 0) {
+      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(give_up_at - Clock::now());
+      options.wait_for_learner = std::max(std::chrono::milliseconds(1), std::min(rejoin, left));
+    }
+    RQF_ASSIGN_OR_RETURN(std::unique_ptr<rqf::ActorProcess> process,
+                         rqf::ActorProcess::Create(config, dds, options));
+    rqf::Status status;
+    {
+      const rqf::StopSignalWatcher watcher([&](int signal) {
+        spdlog::info("{}: received signal {}", name, signal);
+        process->RequestStop();
+      });
+      status = process->Run([&](const std::string& run_id, uint32_t actor_id) {
+        rqf::JsonLine()
+            .Add("event", "joined")
+            .Add("run_id", run_id)
+            .Add("actor_id", actor_id)
+            .Add("role", flags.role)
+            .Add("pid", int(getpid()))
+            .Add("participants_created", participants)
+            .Print();
+      });
+    }
+    const bool again = process->heard_no_learner() && rejoin.count() > 0 && Clock::now() < give_up_at &&
+                       rqf::StopSignal() == 0;
+    if (!again) {
+      PrintFinalLine(process->Summary(), flags.role, participants);
+      return status;
+    }
+    spdlog::warn("{}: no learner heard within {:.1f} s; recreating the DDS participant (participant {})", name,
+                 flags.rejoin_after_s, participants + 1);
+  }
 }
 
 }  // namespace
@@ -144,6 +168,12 @@ int main(int argc, char** argv) {
   app.add_option("--run-id", flags.run_id, "Join only this run (default: the first learner heard)");
   app.add_option("--wait-for-learner-s", flags.wait_for_learner_s,
                  "Give up (exit 1) if no learner is heard within this many seconds; 0 = wait forever")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  app.add_option("--rejoin-after-s", flags.rejoin_after_s,
+                 "Recreate the DDS participant (discovery from scratch) if no learner is heard within this many "
+                 "seconds, and again after as many: a TCP link that failed at the start is not retried by Fast DDS "
+                 "2.9; 0 = never")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   rqf::AddLogLevelFlag(app, &flags.log_level);

@@ -131,6 +131,7 @@ StatusOr<std::optional<Control>> ActorProcess::WaitForLearner() {
   while (!stop_requested_.load()) {
     const auto now = Clock::now();
     if (options_.wait_for_learner.count() > 0 && now - started > options_.wait_for_learner) {
+      heard_no_learner_ = true;
       return FailedPreconditionError("no learner's control state on " + control_reader_->topic_name() +
                                      " within " + std::to_string(options_.wait_for_learner.count()) + " ms");
     }

@@ -6,7 +6,8 @@
 //   monitor thread: heartbeats on rqf/status (state, env steps/s, samples/s, newest version) and a
 //   progress log line every log_period
 //
-// Joining a run: the process waits for the learner's first control state and takes the run id and
+// Joining a run: the process waits for the learner's first control state (at most options.wait_for_learner;
+// then heard_no_learner(), and rqf-actor starts over with a new process object and participant) and takes the run id and
 // config hash from it (or only the run given by `run_id`). A learner whose config hash differs from
 // this actor's config is a config error (kInvalidArgument, exit 2: start the actor with the run's config),
 // not something to act on.
@@ -93,6 +94,8 @@ class ActorProcess {
   // Waits for the learner, then acts until the control state says stop or RequestStop() is called.
   // `on_joined` (may be empty) is called once the run is known, with its id.
   Status Run(const std::function<void(const std::string& run_id, uint32_t actor_id)>& on_joined = {});
+  // True iff Run() returned because no learner's control state arrived within options.wait_for_learner.
+  bool heard_no_learner() const { return heard_no_learner_; }
   void RequestStop();
 
   ActorProcessSummary Summary() const;
@@ -127,6 +130,7 @@ class ActorProcess {
   std::unique_ptr<Sink> sink_;
   std::unique_ptr<ActorWorker> worker_;
 
+  bool heard_no_learner_ = false;
   std::atomic<bool> stop_requested_{false};
   std::atomic<bool> threads_stop_{false};
   std::thread control_thread_, params_thread_, monitor_thread_;

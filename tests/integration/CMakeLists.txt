@@ -68,3 +68,9 @@ rqf_add_test(NAME resume_endpoint_test SOURCES resume_endpoint_test.cc child_pro
 target_compile_definitions(resume_endpoint_test PRIVATE RQF_LAUNCH_BINARY="$<TARGET_FILE:rqf-launch>"
                            RQF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(resume_endpoint_test rqf-launch rqf-learner rqf-actor)
+
+# An actor that hears no learner recreates its DDS participant and joins the learner once it is there.
+rqf_add_test(NAME actor_rejoin_test SOURCES actor_rejoin_test.cc child_process.cc LABELS integration TIMEOUT 300)
+target_compile_definitions(actor_rejoin_test PRIVATE RQF_LEARNER_BINARY="$<TARGET_FILE:rqf-learner>"
+                           RQF_ACTOR_BINARY="$<TARGET_FILE:rqf-actor>" RQF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(actor_rejoin_test rqf-learner rqf-actor)
