@@ -16,6 +16,7 @@
 #include <chrono>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
 #include <thread>
 
@@ -25,6 +26,7 @@
 #include "actor/actor_process.h"
 #include "common/config/config_flags.h"
 #include "common/config/config_loader.h"
+#include "common/process/command_line.h"
 #include "common/process/json_line.h"
 #include "common/process/log_level_flag.h"
 #include "common/process/logging.h"
@@ -184,12 +186,7 @@ int main(int argc, char** argv) {
   app.add_option("--log-period-ms", flags.log_period_ms, "A progress log line this often")
       ->check(CLI::Range(100, 3600000))
       ->capture_default_str();
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    const int code = app.exit(e);
-    return code == 0 ? 0 : 2;
-  }
+  if (const std::optional<int> exit_code = rqf::ParseCommandLine(app, argc, argv)) return *exit_code;
   rqf::SetUpProcessLogging("rqf-actor", spdlog::level::from_str(flags.log_level));
   rqf::InstallStopSignalHandlers();
 

@@ -8,7 +8,8 @@ target_link_libraries(rqf_actor_core PUBLIC rqf_env rqf_policy)
 
 # rqf_actor_worker: one actor's logic (train or eval, K envs) driven by Params and Control, output through
 # an ActorSink; no DDS entity (it uses the plain data classes generated from idl/*.idl).
-add_library(rqf_actor_worker ${CMAKE_CURRENT_LIST_DIR}/actor_worker.cc ${CMAKE_CURRENT_LIST_DIR}/actor_episode.cc)
+add_library(rqf_actor_worker ${CMAKE_CURRENT_LIST_DIR}/actor_worker.cc ${CMAKE_CURRENT_LIST_DIR}/actor_episode.cc
+            ${CMAKE_CURRENT_LIST_DIR}/checkpoint_policy.cc)
 target_link_libraries(rqf_actor_worker PUBLIC rqf_env rqf_policy rqf_config_specs rqf_idl rqf_schemas spdlog::spdlog)
 
 # rqf_actor_process: the DDS shell around the worker (actor/actor_process.h), kept apart from main so that

@@ -3,37 +3,26 @@
 #include <memory>
 #include <vector>
 
-
 #include "common/transport/heartbeat.h"
 #include "common/transport/reader.h"
+#include "common/transport/status_conversion.h"
 #include "idl/control.h"
 
 namespace rqf {
-namespace {
-
-Status FromTransport(const transport::TransportStatus& status, const std::string& what) {
-  if (status.ok()) return Status::Ok();
-  const StatusCode code = status.code() == transport::TransportCode::kInvalidArgument ? StatusCode::kInvalidArgument
-                          : status.code() == transport::TransportCode::kNotFound      ? StatusCode::kNotFound
-                                                                                      : StatusCode::kInternal;
-  return Status(code, what + ": " + status.ToString());
-}
-
-}  // namespace
 
 Status RefuseIfAnotherRunIsLive(const transport::ParticipantOptions& dds, const std::string& own_run_id,
                                 std::chrono::milliseconds window) {
   if (window.count() <= 0) return Status::Ok();
   using Clock = std::chrono::steady_clock;
   std::unique_ptr<transport::Participant> participant;
-  RQF_RETURN_IF_ERROR(FromTransport(transport::Participant::Create(dds, &participant),
-                                    "joining DDS to check for another run"));
+  RQF_RETURN_IF_ERROR(transport::ToStatus(transport::Participant::Create(dds, &participant),
+                                          "joining DDS to check for another run"));
   std::unique_ptr<transport::Reader<Control>> controls;
   std::unique_ptr<HeartbeatReader> heartbeats;
-  RQF_RETURN_IF_ERROR(FromTransport(transport::Reader<Control>::Create(*participant, &controls),
-                                    "creating the control reader of the check for another run"));
-  RQF_RETURN_IF_ERROR(FromTransport(HeartbeatReader::Create(*participant, &heartbeats),
-                                    "creating the status reader of the check for another run"));
+  RQF_RETURN_IF_ERROR(transport::ToStatus(transport::Reader<Control>::Create(*participant, &controls),
+                                          "creating the control reader of the check for another run"));
+  RQF_RETURN_IF_ERROR(transport::ToStatus(HeartbeatReader::Create(*participant, &heartbeats),
+                                          "creating the status reader of the check for another run"));
   const auto deadline = Clock::now() + window;
   std::vector<Control> samples;
   std::vector<Heartbeat> beats;

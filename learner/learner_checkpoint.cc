@@ -15,21 +15,6 @@ namespace {
 constexpr char kCheckpointPrefix[] = "ckpt-";
 constexpr char kCheckpointSuffix[] = ".binpb";
 
-// Update count of a checkpoint file name "ckpt-<digits>.binpb", or -1.
-int64_t CheckpointUpdates(const std::string& name) {
-  const std::string prefix = kCheckpointPrefix, suffix = kCheckpointSuffix;
-  if (name.size() <= prefix.size() + suffix.size() || name.compare(0, prefix.size(), prefix) != 0 ||
-      name.compare(name.size() - suffix.size(), suffix.size(), suffix) != 0) {
-    return -1;
-  }
-  const std::string digits = name.substr(prefix.size(), name.size() - prefix.size() - suffix.size());
-  if (digits.empty() ||
-      !std::all_of(digits.begin(), digits.end(), [](char c) { return c >= '0' && c <= '9'; })) {
-    return -1;
-  }
-  return std::stoll(digits);
-}
-
 std::vector<int> LayerSizes(const MlpSpec& spec) {
   std::vector<int> sizes{spec.input_dim};
   for (int h : spec.hidden_sizes) sizes.push_back(h);
@@ -173,6 +158,25 @@ StatusOr<RelationalGraph> DecodeGraph(const checkpoint::GraphState& state) {
   auto graph = RelationalGraph::Create(n, std::move(edges), &error);
   if (!graph) return DataLossError("stored graph: " + error);
   return *std::move(graph);
+}
+
+int64_t CheckpointUpdates(const std::filesystem::path& file) {
+  const std::string name = file.filename().string();
+  const std::string prefix = kCheckpointPrefix, suffix = kCheckpointSuffix;
+  if (name.size() <= prefix.size() + suffix.size() || name.compare(0, prefix.size(), prefix) != 0 ||
+      name.compare(name.size() - suffix.size(), suffix.size(), suffix) != 0) {
+    return -1;
+  }
+  const std::string digits = name.substr(prefix.size(), name.size() - prefix.size() - suffix.size());
+  if (digits.empty() ||
+      !std::all_of(digits.begin(), digits.end(), [](char c) { return c >= '0' && c <= '9'; })) {
+    return -1;
+  }
+  return std::stoll(digits);
+}
+
+std::filesystem::path PhasePolicyPath(const std::filesystem::path& dir, int phase) {
+  return dir / ("phase-" + std::to_string(phase) + "-final.binpb");
 }
 
 CheckpointPaths CheckpointPathsFor(const std::filesystem::path& dir, int64_t updates) {

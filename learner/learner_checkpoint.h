@@ -3,6 +3,8 @@
 //   ckpt-<updates, 12 digits>.binpb            the Checkpoint (binary protobuf), written LAST: it commits
 //   ckpt-<updates>.binpb.sidecar.binpb         LearnerSidecar (learner/learner_state.proto)
 //   ckpt-<updates>.binpb.replay                optional replay contents (learner/replay_snapshot.h)
+//   phase-<P>-final.binpb                      the policy a phase's final test measured (SavePolicy: the
+//                                              Checkpoint message alone), kept out of pruning
 // Every file is written atomically (temp + fsync + rename), so a crash leaves the previous checkpoint
 // whole; a checkpoint file without its sidecar is never produced. The checkpoint and the sidecar carry the
 // CRC-32 of their bytes (learner/checksummed_file.h), verified on every read: a file damaged later (bytes
@@ -55,6 +57,10 @@ struct CheckpointPaths {
 };
 CheckpointPaths CheckpointPathsFor(const std::filesystem::path& dir, int64_t updates);
 CheckpointPaths CheckpointPathsFor(const std::filesystem::path& checkpoint_file);
+// The update count of a checkpoint file's name ("ckpt-<digits>.binpb"), or -1 for any other file.
+int64_t CheckpointUpdates(const std::filesystem::path& file);
+// <dir>/phase-<phase>-final.binpb: the policy of phase `phase`'s final test (rqf-render --phase, rqf-export).
+std::filesystem::path PhasePolicyPath(const std::filesystem::path& dir, int phase);
 
 // Binary protobuf in its checksum frame (learner/checksummed_file.h), atomically.
 Status WriteProtoFile(const google::protobuf::MessageLite& message, const std::filesystem::path& path);

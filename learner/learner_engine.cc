@@ -942,7 +942,7 @@ Status LearnerEngine::MaybeCheckpoint() {
     std::filesystem::create_directories(dir, ec);
     if (ec) return IoError("cannot create " + dir.string() + ": " + ec.message());
     RQF_RETURN_IF_ERROR(
-        SavePolicyOf(dir / fmt::format("phase-{}-final.binpb", phase_policy), tested ? &*tested : nullptr));
+        SavePolicyOf(PhasePolicyPath(dir, phase_policy), tested ? &*tested : nullptr));
   }
   const int64_t every = config_.learner().checkpoint_every_updates();
   if (every <= 0) return Status::Ok();

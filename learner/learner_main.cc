@@ -16,6 +16,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -25,6 +26,7 @@
 #include <fmt/core.h>
 
 #include "common/config/config_flags.h"
+#include "common/process/command_line.h"
 #include "common/process/log_level_flag.h"
 #include "common/thread_pool.h"
 #include "common/config/config_hash.h"
@@ -296,12 +298,7 @@ int main(int argc, char** argv) {
                  "Testing: drop every n-th transition batch taken from DDS, as if lost on the wire (0 = none)")
       ->check(CLI::Range(int64_t(0), int64_t(1000000)))
       ->group("Testing");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    const int code = app.exit(e);
-    return code == 0 ? 0 : 2;
-  }
+  if (const std::optional<int> exit_code = rqf::ParseCommandLine(app, argc, argv)) return *exit_code;
   rqf::SetUpProcessLogging("rqf-learner", spdlog::level::from_str(flags.log_level));
   rqf::InstallStopSignalHandlers();
 

@@ -9,6 +9,7 @@
 #include <spdlog/spdlog.h>
 
 #include "common/atomic_file.h"
+#include "common/transport/status_conversion.h"
 
 namespace rqf {
 namespace {
@@ -18,22 +19,6 @@ using std::chrono::milliseconds;
 
 // How long a peer may stay silent on rqf/status and still count as live in the progress line.
 constexpr auto kPeerLiveWindow = std::chrono::seconds(3);
-
-Status FromTransport(const transport::TransportStatus& status, const std::string& what) {
-  if (status.ok()) return Status::Ok();
-  StatusCode code = StatusCode::kInternal;
-  switch (status.code()) {
-    case transport::TransportCode::kInvalidArgument:
-      code = StatusCode::kInvalidArgument;
-      break;
-    case transport::TransportCode::kNotFound:
-      code = StatusCode::kNotFound;
-      break;
-    default:
-      break;
-  }
-  return Status(code, what + ": " + status.ToString());
-}
 
 const char* KindName(int kind) {
   switch (ProcessKind(kind)) {
@@ -63,25 +48,26 @@ StatusOr<std::unique_ptr<LearnerProcess>> LearnerProcess::Create(
   process->host_ = HostName();
   process->lockstep_ = engine->config().learner().lockstep();
   RQF_RETURN_IF_ERROR(
-      FromTransport(transport::Participant::Create(participant_options, &process->participant_),
-                    "creating the DDS participant"));
+      transport::ToStatus(transport::Participant::Create(participant_options, &process->participant_),
+                          "creating the DDS participant"));
   const transport::Participant& p = *process->participant_;
-  RQF_RETURN_IF_ERROR(FromTransport(transport::Reader<TransitionBatch>::Create(p, &process->transitions_),
-                                    "creating the transitions reader"));
-  RQF_RETURN_IF_ERROR(FromTransport(transport::Reader<EpisodeReport>::Create(p, &process->episodes_),
-                                    "creating the episodes reader"));
   RQF_RETURN_IF_ERROR(
-      FromTransport(HeartbeatReader::Create(p, &process->status_reader_), "creating the status reader"));
-  RQF_RETURN_IF_ERROR(
-      FromTransport(transport::Writer<Params>::Create(p, &process->params_), "creating the params writer"));
-  RQF_RETURN_IF_ERROR(FromTransport(transport::Writer<Control>::Create(p, &process->control_),
-                                    "creating the control writer"));
-  RQF_RETURN_IF_ERROR(
-      FromTransport(HeartbeatWriter::Create(p, &process->status_writer_), "creating the status writer"));
-  RQF_RETURN_IF_ERROR(FromTransport(transport::Reader<OperatorCommand>::Create(p, &process->commands_),
-                                    "creating the command reader"));
-  RQF_RETURN_IF_ERROR(FromTransport(transport::Writer<CommandReply>::Create(p, &process->replies_),
-                                    "creating the command reply writer"));
+      transport::ToStatus(transport::Reader<TransitionBatch>::Create(p, &process->transitions_),
+                          "creating the transitions reader"));
+  RQF_RETURN_IF_ERROR(transport::ToStatus(transport::Reader<EpisodeReport>::Create(p, &process->episodes_),
+                                          "creating the episodes reader"));
+  RQF_RETURN_IF_ERROR(transport::ToStatus(HeartbeatReader::Create(p, &process->status_reader_),
+                                          "creating the status reader"));
+  RQF_RETURN_IF_ERROR(transport::ToStatus(transport::Writer<Params>::Create(p, &process->params_),
+                                          "creating the params writer"));
+  RQF_RETURN_IF_ERROR(transport::ToStatus(transport::Writer<Control>::Create(p, &process->control_),
+                                          "creating the control writer"));
+  RQF_RETURN_IF_ERROR(transport::ToStatus(HeartbeatWriter::Create(p, &process->status_writer_),
+                                          "creating the status writer"));
+  RQF_RETURN_IF_ERROR(transport::ToStatus(transport::Reader<OperatorCommand>::Create(p, &process->commands_),
+                                          "creating the command reader"));
+  RQF_RETURN_IF_ERROR(transport::ToStatus(transport::Writer<CommandReply>::Create(p, &process->replies_),
+                                          "creating the command reply writer"));
   spdlog::info(
       "learner: joined DDS domain {} with profile '{}', topics {}{{transitions,episodes,status,params,"
       "control,command,command_reply}}",

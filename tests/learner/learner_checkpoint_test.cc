@@ -25,6 +25,15 @@ QFunctionalSpec SmallSpec() {
   return spec;
 }
 
+// The file names of the checkpoint folder live in learner_checkpoint.h alone; the tools read them from there.
+TEST(CheckpointNamesTest, ACheckpointFileNamesItsUpdateCountAndAPhasePolicyItsPhase) {
+  EXPECT_EQ(CheckpointUpdates(CheckpointPathsFor("/r/checkpoints", 1234).checkpoint), 1234);
+  EXPECT_EQ(CheckpointUpdates("/r/checkpoints/ckpt-000000000042.binpb"), 42);
+  EXPECT_EQ(CheckpointUpdates("/r/checkpoints/ckpt-000000000042.binpb.sidecar.binpb"), -1);
+  EXPECT_EQ(CheckpointUpdates(PhasePolicyPath("/r/checkpoints", 0)), -1) << "not pruned with the checkpoints";
+  EXPECT_EQ(PhasePolicyPath("/r/checkpoints", 1), std::filesystem::path("/r/checkpoints/phase-1-final.binpb"));
+}
+
 TEST(LearnerCheckpointTest, AnAgentRoundTripsExactly) {
   Rng rng(1);
   auto team = MakeTeam<float>(1, SmallSpec(), AdamOptions{}, rng);

@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <memory>
 #include <regex>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -25,6 +26,7 @@
 
 #include "common/blas_threads.h"
 #include "common/learning/td_update.h"
+#include "common/process/command_line.h"
 #include "tools/bench/blas_kernel.h"
 #include "tools/bench/cpu_info.h"
 #include "tools/bench/median.h"
@@ -232,11 +234,7 @@ int Main(int argc, char** argv) {
   app.add_option("--blas-kernel", o.blas_kernel,
                  "OpenBLAS kernel: auto (detect the CPU, ignoring OPENBLAS_CORETYPE), inherit (the environment's), "
                  "or a core name such as Cooperlake; the PyTorch reference gets the same kernel");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : 2;
-  }
+  if (const std::optional<int> exit_code = rqf::ParseCommandLine(app, argc, argv)) return *exit_code;
 
   ReexecForBlasKernel(o.blas_kernel, "rqf-bench-learner", argv);
   UseSingleThreadedBlas();

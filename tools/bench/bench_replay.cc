@@ -12,9 +12,11 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "common/process/command_line.h"
 #include "common/rng.h"
 #include "learner/replay_buffer.h"
 #include "tools/bench/cpu_info.h"
@@ -125,10 +127,6 @@ int main(int argc, char** argv) {
   app.add_option("--samples", o.samples, "Sample calls per round")->check(CLI::PositiveNumber);
   app.add_option("--rounds", o.rounds, "rounds; the median is reported")
       ->check(CLI::PositiveNumber);
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : 2;
-  }
+  if (const std::optional<int> exit_code = rqf::ParseCommandLine(app, argc, argv)) return *exit_code;
   return rqf::Run(o);
 }

@@ -35,6 +35,7 @@
 
 #include "common/config/config_loader.h"
 #include "common/config/config_override.h"
+#include "common/process/command_line.h"
 #include "common/process/json_line.h"
 #include "common/transport/participant_config.h"
 #include "tools/bench/blas_kernel.h"
@@ -350,12 +351,7 @@ int main(int argc, char** argv) {
                  "OpenBLAS kernel of every process: auto (detect the CPU, ignoring OPENBLAS_CORETYPE), inherit, or a "
                  "core name")
       ->capture_default_str();
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    const int code = app.exit(e);
-    return code == 0 ? 0 : 2;
-  }
+  if (const std::optional<int> exit_code = rqf::ParseCommandLine(app, argc, argv)) return *exit_code;
   rqf::ReexecForBlasKernel(o.blas_kernel, "rqf-bench-system", argv);
   spdlog::set_pattern("[%H:%M:%S.%e] [%l] %v");
   const rqf::Status status = rqf::Run(o);

@@ -36,6 +36,7 @@
 
 #include "common/config/config_flags.h"
 #include "common/config/config_loader.h"
+#include "common/process/command_line.h"
 #include "common/process/json_line.h"
 #include "common/process/log_level_flag.h"
 #include "common/process/logging.h"
@@ -45,6 +46,7 @@
 #include "common/transport/process_exit.h"
 #include "common/transport/reader.h"
 #include "common/transport/run_endpoint.h"
+#include "common/transport/status_conversion.h"
 #include "common/transport/writer.h"
 #include "idl/command.h"
 #include "idl/control.h"
@@ -68,11 +70,6 @@ struct Flags {
   std::string log_level = "warn";
   rqf::ctl::CommandArgs command;
 };
-
-rqf::Status FromTransport(const rqf::transport::TransportStatus& status, const std::string& what) {
-  if (status.ok()) return rqf::Status::Ok();
-  return rqf::InternalError(what + ": " + status.ToString());
-}
 
 std::string DefaultOperator() {
   const char* user = std::getenv("USER");
@@ -129,8 +126,8 @@ rqf::Status ResolveRun(const Flags& flags, const CLI::App& app, rqf::transport::
 // The run id of the learner's control state (TRANSIENT_LOCAL: its last sample reaches a late reader).
 rqf::StatusOr<std::string> DiscoverRunId(const rqf::transport::Participant& participant, Clock::time_point deadline) {
   std::unique_ptr<rqf::transport::Reader<rqf::Control>> control;
-  RQF_RETURN_IF_ERROR(
-      FromTransport(rqf::transport::Reader<rqf::Control>::Create(participant, &control), "creating the control reader"));
+  RQF_RETURN_IF_ERROR(rqf::transport::ToStatus(
+      rqf::transport::Reader<rqf::Control>::Create(participant, &control), "creating the control reader"));
   std::vector<rqf::Control> samples;
   while (Clock::now() < deadline) {
     if (control->Take(1, milliseconds(100), &samples).ok() && !samples.empty() && !samples.back().run_id().empty()) {
@@ -167,7 +164,8 @@ rqf::Status RunCtl(const Flags& flags, const CLI::App& app) {
                        rqf::ctl::BuildCommand(flags.command, run_id, command_id, operator_name));
 
   std::unique_ptr<rqf::transport::Participant> participant;
-  RQF_RETURN_IF_ERROR(FromTransport(rqf::transport::Participant::Create(dds, &participant), "joining DDS"));
+  RQF_RETURN_IF_ERROR(
+      rqf::transport::ToStatus(rqf::transport::Participant::Create(dds, &participant), "joining DDS"));
   if (run_id.empty()) {
     RQF_ASSIGN_OR_RETURN(run_id, DiscoverRunId(*participant, deadline));
     command.run_id(run_id);
@@ -175,10 +173,12 @@ rqf::Status RunCtl(const Flags& flags, const CLI::App& app) {
 
   std::unique_ptr<rqf::transport::Reader<rqf::CommandReply>> replies;
   std::unique_ptr<rqf::transport::Writer<rqf::OperatorCommand>> commands;
-  RQF_RETURN_IF_ERROR(FromTransport(rqf::transport::Reader<rqf::CommandReply>::Create(*participant, &replies),
-                                    "creating the reply reader"));
-  RQF_RETURN_IF_ERROR(FromTransport(rqf::transport::Writer<rqf::OperatorCommand>::Create(*participant, &commands),
-                                    "creating the command writer"));
+  RQF_RETURN_IF_ERROR(
+      rqf::transport::ToStatus(rqf::transport::Reader<rqf::CommandReply>::Create(*participant, &replies),
+                               "creating the reply reader"));
+  RQF_RETURN_IF_ERROR(
+      rqf::transport::ToStatus(rqf::transport::Writer<rqf::OperatorCommand>::Create(*participant, &commands),
+                               "creating the command writer"));
   const std::string where = fmt::format("{} on DDS domain {} (profile {})", commands->topic_name(), dds.domain_id,
                                         participant->profile());
   auto remaining = [&] { return std::max(Clock::duration::zero(), deadline - Clock::now()); };
@@ -273,12 +273,7 @@ int main(int argc, char** argv) {
   app.add_subcommand("pause", "Hold the train actors (no insert credit); the learner keeps its state");
   app.add_subcommand("resume", "Let the train actors go on");
   app.add_subcommand("stop", "Stop the run as on a signal (a final checkpoint; resumable with rqf-launch --resume)");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    const int code = app.exit(e);
-    return code == 0 ? 0 : 2;
-  }
+  if (const std::optional<int> exit_code = rqf::ParseCommandLine(app, argc, argv)) return *exit_code;
   args.kind = app.get_subcommands().front()->get_name();
   rqf::SetUpProcessLogging("rqf-ctl", spdlog::level::from_str(flags.log_level));
   const rqf::Status status = RunCtl(flags, app);

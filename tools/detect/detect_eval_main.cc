@@ -28,7 +28,9 @@
 #include <vector>
 
 #include "actor/acting_policy.h"
+#include "actor/checkpoint_policy.h"
 #include "common/atomic_file.h"
+#include "common/process/command_line.h"
 #include "common/process/log_level_flag.h"
 #include "common/process/logging.h"
 #include "actor/actor_worker.h"
@@ -109,14 +111,10 @@ class Episodes {
   Episodes(const checkpoint::Checkpoint& ckpt, std::shared_ptr<const AntModel> model, uint64_t seed)
       : config_(ckpt.config()),
         env_(std::move(model), AntEnvConfigFromRunConfig(config_, seed)),
-        policy_(kNumAgents, QFunctionalSpecFromConfig(config_, kObsDim, kActionDim), MaximizerSpecFromConfig(config_)),
         rng_(seed) {
-    for (int j = 0; j < kNumAgents; ++j) {
-      const auto& p = ckpt.agents(j).prediction();
-      if (!policy_.SetWeights(j, std::span<const float>(p.data(), size_t(p.size())))) {
-        throw std::invalid_argument("agent " + std::to_string(j) + "'s weights do not fit the config's network");
-      }
-    }
+    auto policy = LoadActingPolicy(ckpt);
+    if (!policy.ok()) throw std::invalid_argument(policy.status().message());
+    policy_ = std::move(policy).value();
     exploration_.epsilon = 0;
     exploration_.gaussian_sigma = config_.exploration().gaussian_sigma();
   }
@@ -141,7 +139,7 @@ class Episodes {
         joints[j].angle = {before[j][obs_index::kHipAngle], before[j][obs_index::kAnkleAngle]};
         joints[j].velocity = {before[j][obs_index::kHipVelocity], before[j][obs_index::kAnkleVelocity]};
       }
-      policy_.Act(observations, exploration_, rng_, &actions);
+      policy_->Act(observations, exploration_, rng_, &actions);
       JointAction action{};
       for (int j = 0; j < kNumAgents; ++j) action[j] = {actions(0, j), actions(1, j)};
       const StepResult step = env_.Step(action);
@@ -166,7 +164,7 @@ class Episodes {
  private:
   config::RunConfig config_;
   AntEnv env_;
-  ActingPolicy policy_;
+  std::unique_ptr<ActingPolicy> policy_;
   ExplorationOptions exploration_;
   Rng rng_;
   TransitionCsv* csv_ = nullptr;
@@ -323,11 +321,7 @@ int main(int argc, char** argv) {
                  "Also write every transition fed to the detectors to this CSV (one row per agent and step; "
                  "each case then runs all its --after episodes)");
   rqf::AddLogLevelFlag(app, &log_level);
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : 2;
-  }
+  if (const std::optional<int> exit_code = rqf::ParseCommandLine(app, argc, argv)) return *exit_code;
   if (o.checkpoint.empty() && o.run_dir.empty()) {
     fmt::print(stderr, "rqf-detect-eval: give --checkpoint FILE or --run-dir DIR\n");
     return 2;

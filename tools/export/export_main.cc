@@ -20,11 +20,13 @@
 #include <spdlog/spdlog.h>
 
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "common/config/learning_specs.h"
 #include "common/learning/basis.h"
+#include "common/process/command_line.h"
 #include "common/process/log_level_flag.h"
 #include "common/process/logging.h"
 #include "actor/ant_layout.h"
@@ -160,12 +162,7 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--seed", flags.seed, "Seed of the probe's environment and exploration")->capture_default_str();
   rqf::AddLogLevelFlag(app, &log_level);
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    const int code = app.exit(e);
-    return code == 0 ? 0 : 2;
-  }
+  if (const std::optional<int> exit_code = rqf::ParseCommandLine(app, argc, argv)) return *exit_code;
   if (flags.checkpoint.empty() && flags.run_dir.empty()) {
     fmt::print(stderr, "rqf-export: give --checkpoint FILE or --run-dir DIR\n");
     return 2;

@@ -9,6 +9,7 @@
 #include "actor/actor_worker.h"
 #include "actor/ant_env.h"
 #include "actor/ant_model.h"
+#include "actor/checkpoint_policy.h"
 #include "common/atomic_file.h"
 #include "common/config/learning_specs.h"
 
@@ -18,16 +19,8 @@ Status WritePolicyProbe(const checkpoint::Checkpoint& checkpoint, const ProbeOpt
                         const std::filesystem::path& path) {
   const config::RunConfig& config = checkpoint.config();
   const QFunctionalSpec spec = QFunctionalSpecFromConfig(config, kObsDim, kActionDim);
-  ActingPolicy policy(kNumAgents, spec, MaximizerSpecFromConfig(config));
-  if (checkpoint.agents_size() != kNumAgents) {
-    return InvalidArgumentError(fmt::format("{} agents, expected {}", checkpoint.agents_size(), kNumAgents));
-  }
-  for (int j = 0; j < kNumAgents; ++j) {
-    const auto& p = checkpoint.agents(j).prediction();
-    if (!policy.SetWeights(j, std::span<const float>(p.data(), size_t(p.size())))) {
-      return InvalidArgumentError(fmt::format("agent {}'s weights do not fit the config's network", j));
-    }
-  }
+  RQF_ASSIGN_OR_RETURN(std::unique_ptr<ActingPolicy> acting, LoadActingPolicy(checkpoint));
+  ActingPolicy& policy = *acting;
   std::shared_ptr<const AntModel> model;
   try {
     model = AntModel::Load(config.env().asset_dir());

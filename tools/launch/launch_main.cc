@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <chrono>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -21,6 +22,7 @@
 #include <CLI/CLI.hpp>
 
 #include "common/config/config_flags.h"
+#include "common/process/command_line.h"
 #include "common/process/log_level_flag.h"
 #include "common/thread_pool.h"
 #include "common/config/config_loader.h"
@@ -230,12 +232,7 @@ int main(int argc, char** argv) {
                  "paused (0 = never; counts against --max-learner-restarts)")
       ->check(CLI::Range(0.0, 86400.0))
       ->capture_default_str();
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    const int code = app.exit(e);
-    return code == 0 ? 0 : 2;
-  }
+  if (const std::optional<int> exit_code = rqf::ParseCommandLine(app, argc, argv)) return *exit_code;
   if (flags.stall_restart_s > 0 && flags.stall_restart_s <= flags.stall_warning_s) {
     std::fprintf(stderr, "rqf-launch: --stall-restart-s (%g) must be 0 or more than --stall-warning-s (%g)\n",
                  flags.stall_restart_s, flags.stall_warning_s);

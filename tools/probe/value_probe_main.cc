@@ -25,16 +25,19 @@
 #include <filesystem>
 #include <fstream>
 #include <span>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "actor/acting_policy.h"
 #include "actor/actor_worker.h"
 #include "actor/ant_env.h"
+#include "actor/checkpoint_policy.h"
 #include "actor/episode_runner.h"
 #include "actor/mujoco_handlers.h"
 #include "common/config/learning_specs.h"
 #include "common/learning/td_update.h"
+#include "common/process/command_line.h"
 #include "common/process/log_level_flag.h"
 #include "common/process/logging.h"
 #include "learner/experiment_schedule.h"
@@ -65,15 +68,8 @@ Status Main(const Flags& flags) {
     return InvalidArgumentError(flags.checkpoint + ": " + s.ToString());
   }
   const config::RunConfig& config = ckpt.config();
-  if (ckpt.agents_size() != kNumAgents) return InvalidArgumentError("the checkpoint does not hold 4 agents");
-  ActingPolicy policy(kNumAgents, QFunctionalSpecFromConfig(config, kObsDim, kActionDim),
-                      MaximizerSpecFromConfig(config));
-  for (int j = 0; j < kNumAgents; ++j) {
-    const auto& p = ckpt.agents(j).prediction();
-    if (!policy.SetWeights(j, std::span<const float>(p.data(), size_t(p.size())))) {
-      return InvalidArgumentError(fmt::format("agent {}'s weights do not fit the config's network", j));
-    }
-  }
+  RQF_ASSIGN_OR_RETURN(std::unique_ptr<ActingPolicy> acting, LoadActingPolicy(ckpt));
+  ActingPolicy& policy = *acting;
   RQF_ASSIGN_OR_RETURN(std::vector<double> c, TeamWeights(config));
   const bool independent = config.learner().algorithm() == config::LearnerConfig::IQF;
   const double gamma = config.learner().gamma(), scale = config.learner().reward_scale();
@@ -170,12 +166,7 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--csv", flags.csv, "Write every compared step as CSV");
   rqf::AddLogLevelFlag(app, &log_level);
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    const int code = app.exit(e);
-    return code == 0 ? 0 : 2;
-  }
+  if (const std::optional<int> exit_code = rqf::ParseCommandLine(app, argc, argv)) return *exit_code;
   rqf::SetUpProcessLogging("rqf-value-probe", spdlog::level::from_str(log_level));
   const rqf::Status status = rqf::Main(flags);
   if (!status.ok()) {

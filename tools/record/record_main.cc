@@ -47,6 +47,7 @@
 #include "common/config/config_flags.h"
 #include "common/config/config_hash.h"
 #include "common/config/config_loader.h"
+#include "common/process/command_line.h"
 #include "common/process/json_line.h"
 #include "common/process/log_level_flag.h"
 #include "common/process/logging.h"
@@ -371,12 +372,7 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0, 600000))
       ->capture_default_str();
   rqf::AddLogLevelFlag(app, &flags.log_level);
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    const int code = app.exit(e);
-    return code == 0 ? 0 : 2;
-  }
+  if (const std::optional<int> exit_code = rqf::ParseCommandLine(app, argc, argv)) return *exit_code;
   rqf::SetUpProcessLogging("rqf-record", spdlog::level::from_str(flags.log_level));
   rqf::InstallStopSignalHandlers();
 

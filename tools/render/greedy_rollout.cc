@@ -8,6 +8,7 @@
 #include "actor/acting_policy.h"
 #include "actor/actor_worker.h"
 #include "actor/ant_env.h"
+#include "actor/checkpoint_policy.h"
 #include "common/config/learning_specs.h"
 #include "learner/experiment_schedule.h"
 
@@ -62,18 +63,8 @@ StatusOr<std::vector<RenderedEpisode>> PlayGreedyEpisodes(const RolloutSegment& 
                                                           AntRenderer* renderer, int fps, const FrameSink& sink) {
   const checkpoint::Checkpoint& ckpt = *segment.policy;
   const config::RunConfig& config = ckpt.config();
-  if (ckpt.agents_size() != kNumAgents) {
-    return InvalidArgumentError(fmt::format("{} agents in the checkpoint, the Ant has {}", ckpt.agents_size(),
-                                            kNumAgents));
-  }
-  ActingPolicy policy(kNumAgents, QFunctionalSpecFromConfig(config, kObsDim, kActionDim),
-                      MaximizerSpecFromConfig(config));
-  for (int j = 0; j < kNumAgents; ++j) {
-    const auto& p = ckpt.agents(j).prediction();
-    if (!policy.SetWeights(j, std::span<const float>(p.data(), size_t(p.size())))) {
-      return InvalidArgumentError(fmt::format("agent {}'s weights do not fit the config's network", j));
-    }
-  }
+  RQF_ASSIGN_OR_RETURN(std::unique_ptr<ActingPolicy> acting, LoadActingPolicy(ckpt));
+  ActingPolicy& policy = *acting;
   AntEnv env(std::move(model), AntEnvConfigFromRunConfig(config, segment.seed));
   for (int j = 0; j < kNumAgents; ++j) env.SetMalfunction(j, segment.malfunctions[size_t(j)]);
   std::array<bool, kNumAgents> broken{};

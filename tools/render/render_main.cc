@@ -29,6 +29,7 @@
 
 #include "actor/ant_model.h"
 #include "actor/mujoco_handlers.h"
+#include "common/process/command_line.h"
 #include "common/process/log_level_flag.h"
 #include "common/process/logging.h"
 #include "learner/learner_checkpoint.h"
@@ -58,14 +59,13 @@ StatusOr<checkpoint::Checkpoint> ReadCheckpoint(const std::filesystem::path& pat
 
 // The weights of the pre-malfunction final test, else the newest checkpoint still in phase 0.
 StatusOr<std::filesystem::path> BeforePolicy(const std::filesystem::path& checkpoints) {
-  const std::filesystem::path tested = checkpoints / "phase-0-final.binpb";
+  const std::filesystem::path tested = PhasePolicyPath(checkpoints, 0);
   if (std::filesystem::exists(tested)) return tested;
   std::optional<std::pair<int64_t, std::filesystem::path>> best;
   int kept = 0;
   std::error_code ec;
   for (const auto& entry : std::filesystem::directory_iterator(checkpoints, ec)) {
-    const std::string name = entry.path().filename().string();
-    if (name.rfind("ckpt-", 0) != 0 || entry.path().extension() != ".binpb") continue;
+    if (CheckpointUpdates(entry.path()) < 0) continue;
     ++kept;
     checkpoint::Checkpoint ckpt;
     if (!ReadProtoFile(entry.path(), &ckpt).ok() || ckpt.schedule().phase() != 0) continue;
@@ -74,7 +74,7 @@ StatusOr<std::filesystem::path> BeforePolicy(const std::filesystem::path& checkp
   if (!best) {
     const std::string why = kept == 0 ? "and no checkpoints" : "and the kept checkpoints are all later";
     return NotFoundError(checkpoints.string() + " holds no policy from before the malfunction (no " +
-                         "phase-0-final.binpb, " + why + "); give --checkpoint FILE");
+                         tested.filename().string() + ", " + why + "); give --checkpoint FILE");
   }
   return best->second;
 }
@@ -236,12 +236,7 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 240))
       ->capture_default_str();
   rqf::AddLogLevelFlag(app, &log_level);
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    const int code = app.exit(e);
-    return code == 0 ? 0 : 2;
-  }
+  if (const std::optional<int> exit_code = rqf::ParseCommandLine(app, argc, argv)) return *exit_code;
   if (flags.run_dir.empty() && flags.checkpoint.empty()) {
     fmt::print(stderr, "rqf-render: give --run-dir DIR or --checkpoint FILE\n");
     return 2;

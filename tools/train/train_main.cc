@@ -9,12 +9,14 @@
 #include <atomic>
 #include <csignal>
 #include <cstdio>
+#include <optional>
 #include <string>
 
 #include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
 
 #include "common/config/config_flags.h"
+#include "common/process/command_line.h"
 #include "common/process/log_level_flag.h"
 #include "common/thread_pool.h"
 #include "common/status.h"
@@ -56,12 +58,7 @@ int main(int argc, char** argv) {
       ->check(CLI::NonNegativeNumber);
   bool quiet = false;
   app.add_flag("--no-progress", quiet, "No progress line");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    const int code = app.exit(e);
-    return code == 0 ? 0 : 2;
-  }
+  if (const std::optional<int> exit_code = rqf::ParseCommandLine(app, argc, argv)) return *exit_code;
   spdlog::set_level(spdlog::level::from_str(log_level));
 
   auto config = rqf::LoadConfigFromFlags(config_flags);
