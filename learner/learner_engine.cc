@@ -134,7 +134,9 @@ void LearnerEngine::RefreshUpdateGraphLocked() {
                       : schedule_.graph();
   applied_rules_.assign(size_t(options_.shape.num_agents), AppliedActionRule{});
   using MalfunctionedAgent = config::LearnerConfig::MalfunctionedAgent;
-  if (config_.learner().malfunctioned_agent_target() != MalfunctionedAgent::APPLIED) return;
+  const auto target = config_.learner().malfunctioned_agent_target();
+  if (target != MalfunctionedAgent::APPLIED && target != MalfunctionedAgent::APPLIED_ALL) return;
+  const bool every_transition = target == MalfunctionedAgent::APPLIED_ALL;
   // A LOCKED_JOINT agent is held from the first refresh that sees it (kept across refreshes while in force).
   for (auto it = locked_since_.begin(); it != locked_since_.end();) {
     auto in_force = schedule_.malfunctions().find(it->first);
@@ -146,9 +148,11 @@ void LearnerEngine::RefreshUpdateGraphLocked() {
     if (agent < 0 || agent >= options_.shape.num_agents) continue;
     if (malfunction.mode() == config::MalfunctionConfig::ZERO_ACTION) {
       zero_action_agents_.insert(agent);
+      if (every_transition) applied_rules_[size_t(agent)] = {.on = true, .zero_recorded_action = false, .from_index = 0};
     } else if (malfunction.mode() == config::MalfunctionConfig::LOCKED_JOINT) {
       const int64_t since = locked_since_.try_emplace(agent, replay_.inserted()).first->second;
-      applied_rules_[size_t(agent)] = {.on = true, .zero_recorded_action = false, .from_index = since};
+      applied_rules_[size_t(agent)] = {.on = true, .zero_recorded_action = false,
+                                       .from_index = every_transition ? 0 : since};
     }
   }
   // Zeroed transitions are the ones the data show, whatever the mode in force now (a detected agent's is unknown).

@@ -147,6 +147,24 @@ TEST(LearnerAppliedTargetTest, ALockedJointsTransitionsSinceTheLockTakeTheApplie
   EXPECT_LT(applied.back(), 1.0);
 }
 
+// APPLIED_ALL: once the agent is held broken, every sampled transition of it bootstraps at the applied action,
+// those from before the malfunction too (with APPLIED they keep the max and are a shrinking share of the
+// replay); before the malfunction, and for the healthy agents, nothing changes.
+TEST(LearnerAppliedTargetTest, WithAppliedAllEveryTransitionOfTheBrokenAgentTakesTheAppliedActionAfterTheSwitch) {
+  for (const char* mode : {"ZERO_ACTION", "LOCKED_JOINT"}) {
+    SCOPED_TRACE(mode);
+    const TrainedRun run = TrainWith(Schedule(mode) + " learner { malfunctioned_agent_target: APPLIED_ALL }",
+                                     /*zeroed=*/std::string(mode) == "ZERO_ACTION", std::string("all_") + mode);
+    const std::vector<double>& applied = run.learner_csv.at("applied_3");
+    ASSERT_GE(applied.size(), 5u);
+    EXPECT_EQ(applied.front(), 0.0) << "before the malfunction every agent takes the max";
+    EXPECT_EQ(applied.back(), 1.0) << "after it, all of the broken agent's transitions";
+    for (int healthy = 0; healthy < 3; ++healthy) {
+      for (double f : run.learner_csv.at("applied_" + std::to_string(healthy))) EXPECT_EQ(f, 0.0);
+    }
+  }
+}
+
 // The learner's memory of a lock (when it began to hold it) and of zeroed agents survives a checkpoint: a run
 // restored halfway (with its replay) ends bit-identical to one that ran straight through.
 TEST(LearnerAppliedTargetTest, ACheckpointKeepsWhichTransitionsTakeTheAppliedActionForEveryMode) {

@@ -145,8 +145,10 @@ TEST(ShippedConfigsTest, StrongConfigsAreTheScaledOnesWithOneLearnerForAll) {
   }
 }
 
-// The paper-strong configs are the paper's with the strong learner's three fields (loss, its delta, n-step returns)
-// and evaluation rounds of 20 episodes (a departure issue 20 allows); the final tests keep 1,000 episodes.
+// The paper-strong configs are the paper's with the strong learner's three fields (loss, its delta, n-step returns),
+// the broken agent bootstrapped at its applied action in every transition (APPLIED_ALL), epsilon decayed as the
+// authors' code does (INVERSE_POWER, p = 5), and evaluation rounds of 20 episodes (a departure issue 20 allows); the
+// final tests keep 1,000 episodes.
 TEST(ShippedConfigsTest, PaperStrongConfigsAreThePapersWithTheStrongLearner) {
   const config::LearnerConfig strong_learner = MustLoad("strong-rqf.textproto").learner();
   for (const std::string algo : {"rqf", "iqf"}) {
@@ -156,6 +158,9 @@ TEST(ShippedConfigsTest, PaperStrongConfigsAreThePapersWithTheStrongLearner) {
     EXPECT_EQ(learner.loss(), strong_learner.loss()) << algo;
     EXPECT_DOUBLE_EQ(learner.huber_delta(), strong_learner.huber_delta()) << algo;
     EXPECT_EQ(learner.n_step(), strong_learner.n_step()) << algo;
+    EXPECT_EQ(learner.malfunctioned_agent_target(), config::LearnerConfig::MalfunctionedAgent::APPLIED_ALL) << algo;
+    EXPECT_EQ(paper_strong.exploration().epsilon_schedule(), config::ExplorationConfig::INVERSE_POWER) << algo;
+    EXPECT_DOUBLE_EQ(paper_strong.exploration().inverse_power(), 5) << algo;
     EXPECT_EQ(paper_strong.evaluation().episodes_per_round(), 20) << algo;
     EXPECT_EQ(paper_strong.evaluation().final_test_episodes(), 1000) << algo;
     EXPECT_EQ(paper_strong.total_training_episodes(), 60000) << algo;
@@ -164,9 +169,11 @@ TEST(ShippedConfigsTest, PaperStrongConfigsAreThePapersWithTheStrongLearner) {
     back.set_loss(paper.learner().loss());
     back.set_huber_delta(paper.learner().huber_delta());
     back.set_n_step(paper.learner().n_step());
+    back.set_malfunctioned_agent_target(paper.learner().malfunctioned_agent_target());
     EXPECT_EQ(back.SerializeAsString(), paper.learner().SerializeAsString()) << algo;
     *paper_strong.mutable_learner() = paper.learner();
     paper_strong.mutable_evaluation()->set_episodes_per_round(paper.evaluation().episodes_per_round());
+    *paper_strong.mutable_exploration() = paper.exploration();
     *paper_strong.mutable_run() = paper.run();
     *paper_strong.mutable_transport() = paper.transport();
     EXPECT_EQ(paper_strong.SerializeAsString(), paper.SerializeAsString()) << algo;
