@@ -105,7 +105,11 @@ class CtlTest(unittest.TestCase):
         self.assertEqual((rc, again["result"]), (0, "duplicate"))
         self.assertEqual(again["status"]["phase"], first["status"]["phase"], "applied once")
         rows = [e for e in self.events() if e["command_id"] == "ctl-test-break"]
-        self.assertEqual([e["result"] for e in rows], ["applied", "duplicate"])
+        # rqf-ctl sends a command again each second until the learner replies, so a loaded machine may log more
+        # than one duplicate; the first copy is the one applied, every later one a duplicate.
+        self.assertEqual(rows[0]["result"], "applied", rows)
+        self.assertGreaterEqual(len(rows), 2, rows)
+        self.assertEqual({e["result"] for e in rows[1:]}, {"duplicate"}, rows)
         self.assertEqual(rows[0]["request"], "malfunction agent 2 ZERO_ACTION")
         at = int(rows[0]["global_episode"])
 
