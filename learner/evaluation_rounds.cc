@@ -79,10 +79,14 @@ bool EvaluationRounds::Activate(uint64_t version, int current_phase, int64_t wei
   return true;
 }
 
-std::optional<EvalRoundRequest> EvaluationRounds::Reissue() {
+std::optional<EvalRoundRequest> EvaluationRounds::Reissue(uint64_t repin_version, int64_t weights_episode) {
   if (!active_) return std::nullopt;
   const uint64_t old_id = active_->round_id;
   active_->round_id = next_round_id_++;
+  if (repin_version != 0) {
+    active_->pinned_version = repin_version;
+    active_->weights_episode = weights_episode;
+  }
   returns_.clear();
   stable_ = 0;
   total_length_ = 0;

@@ -86,9 +86,10 @@ class EvaluationRounds {
   bool Activate(uint64_t version, int current_phase = 0, int64_t weights_episode = -1);
 
   // Issues the active round again under a new round id with the same pinned version, dropping the episodes
-  // it has (for a round whose eval actors died: see evaluation.stalled_round_timeout_s). Returns the new
-  // request, or nullopt if no round is active.
-  std::optional<EvalRoundRequest> Reissue();
+  // it has (for a round whose eval actors died: see evaluation.stalled_round_timeout_s); with `repin_version`
+  // (published at `weights_episode`), pinned to that one instead -- for a round whose version's weights the
+  // learner no longer holds. Returns the new request, or nullopt if no round is active.
+  std::optional<EvalRoundRequest> Reissue(uint64_t repin_version = 0, int64_t weights_episode = -1);
 
   // The weights versions the active and queued rounds are pinned to (the learner keeps their weights).
   std::vector<uint64_t> PinnedVersions() const;

@@ -559,9 +559,15 @@ uint64_t LearnerEngine::EvalPinVersionLocked() const {
     pin = pin == 0 ? held.version : std::min(pin, held.version);
   }
   // A heartbeat's version is up to a second old: with versions published faster than that, the eval actor
-  // may have let it go (it keeps its last 16) before the round reaches it. Only a recent one is pinned.
-  if (pin == 0 || pin > published_version_ || published_version_ - pin > kEvalPinSlack) return published_version_;
-  return pin;
+  // may have let it go (it keeps its last 16) before the round reaches it. Only a recent one is pinned, and only
+  // one this learner published itself and still holds (a round keeps its version to the end, and the learner
+  // publishes it again when an eval actor lost it): not the version a learner resumed with, nor one an eval actor
+  // still reports from the learner before the resume. None held (before the first publication): 0, wait.
+  if (pin != 0 && pin <= published_version_ && published_version_ - pin <= kEvalPinSlack &&
+      recent_weights_.count(pin) > 0) {
+    return pin;
+  }
+  return recent_weights_.empty() ? 0 : recent_weights_.rbegin()->first;
 }
 
 int64_t LearnerEngine::WeightsEpisodeLocked(uint64_t version) const {
@@ -874,8 +880,16 @@ bool LearnerEngine::ReissueStalledEvalRound(std::chrono::steady_clock::time_poin
         timeout.count());
     return false;
   }
-  const auto reissued = eval_.Reissue();
+  // A version whose weights the learner no longer holds cannot be published again: the round takes the newest.
+  uint64_t repin = 0;
+  if (pinned_weights_.count(active->pinned_version) == 0 && !recent_weights_.empty()) {
+    repin = recent_weights_.rbegin()->first;
+    spdlog::warn("learner: evaluation round {}'s weights version {} is not held here; it is issued with version {}",
+                 active->round_id, active->pinned_version, repin);
+  }
+  const auto reissued = eval_.Reissue(repin, repin == 0 ? -1 : WeightsEpisodeLocked(repin));
   if (!reissued) return false;
+  TrackEvalRoundsLocked();
   republish_version_ = reissued->pinned_version;  // for an eval actor that never held it
   NotePhasePolicyLocked();
   watched_round_ = reissued->round_id;

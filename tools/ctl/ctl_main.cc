@@ -204,7 +204,7 @@ rqf::Status RunCtl(const Flags& flags, const CLI::App& app) {
     }
     if (foreign_grace && Clock::now() >= *foreign_grace) break;
     if (!replies->Take(16, milliseconds(50), &taken).ok()) continue;
-    for (const rqf::CommandReply& reply : taken) {
+    for (rqf::CommandReply& reply : taken) {
       if (reply.command_id() != command_id) continue;  // another operator's
       if (reply.run_id() != run_id) {
         // Another run's learner shares the topics; give this run's learner a moment before reporting it.
@@ -213,6 +213,13 @@ rqf::Status RunCtl(const Flags& flags, const CLI::App& app) {
           foreign_grace = Clock::now() + milliseconds(500);
         }
         continue;
+      }
+      // A duplicate of an id this invocation made up answers a copy it sent again: the learner took the first
+      // copy -- it remembers applied commands and failed checkpoints only -- and that reply did not arrive (a
+      // reply written before the learner's writer has matched this reader is not delivered: the topic is
+      // volatile). Its message is the first reply's. With --command-id an earlier rqf-ctl may have sent it.
+      if (reply.result() == rqf::kReplyDuplicate && flags.command_id.empty()) {
+        reply.result(reply.message().rfind("checkpoint failed", 0) == 0 ? rqf::kReplyFailed : rqf::kReplyApplied);
       }
       PrintReply(reply);
       switch (reply.result()) {

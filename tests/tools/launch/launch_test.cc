@@ -330,6 +330,13 @@ TEST_F(LaunchTest, AFullDiskStopsTheRunAtOnceSayingSoAndAResumeWithRoomCompletes
   for (size_t i = 0; i + 1 < launch.size(); ++i) {
     if (launch[i] == "--run-dir") launch[i + 1] = inside.string();
   }
+  // Where no mount namespace with a tmpfs can be made (no user namespaces, no privilege), there is nothing to test.
+  const std::string probe = "/usr/bin/unshare --mount --map-root-user -- /bin/sh -c \"mount -t tmpfs -o size=1m tmpfs '" +
+                            mount_point.string() + "'\" >/dev/null 2>&1";
+  if (std::system(probe.c_str()) != 0) {
+    std::filesystem::remove(mount_point);
+    GTEST_SKIP() << "no mount namespace with a tmpfs here: " << probe;
+  }
   std::string command = "mount -t tmpfs -o size=2m tmpfs '" + mount_point.string() + "' || exit 77;";
   for (const std::string& a : launch) command += " '" + a + "'";
   command += "; rc=$?; cp -a '" + inside.string() + "' '" + run_dir_.string() + "'; exit $rc";
@@ -338,9 +345,7 @@ TEST_F(LaunchTest, AFullDiskStopsTheRunAtOnceSayingSoAndAResumeWithRoomCompletes
   const std::string final_line = full.WaitForLine("{\"event\":\"final\"", seconds(180));
   const int code = full.Wait(seconds(60));
   std::filesystem::remove(mount_point);
-  if (code == 77 || (final_line.empty() && full.output().find("mount") != std::string::npos)) {
-    GTEST_SKIP() << "no mount namespace with a tmpfs here (unshare --mount --map-root-user): " << full.output();
-  }
+  ASSERT_NE(code, 77) << "the tmpfs could not be mounted although the probe could";
   ASSERT_FALSE(final_line.empty()) << full.output();
   std::printf("[ MEASURED ] %s\n", final_line.c_str());
   EXPECT_EQ(code, 1) << "a runtime failure";
