@@ -182,6 +182,8 @@ void LearnerProcess::MaybePublishWeights() {
     }
   }
   std::optional<Params> params = engine_->TakeRepublication();  // an evaluation round's older pinned version
+  // The round that pins it goes out first: an eval actor takes an older version only for the round in force.
+  if (params) PublishControl(engine_->ControlState());
   if (!params) params = engine_->MaybeWeights();
   if (!params) return;
   if (WriteWeights(*params)) {
@@ -340,7 +342,8 @@ Status LearnerProcess::Run() {
     if (!lockstep_) {
       MaybePublishWeights();
     } else if (std::optional<Params> again = engine_->TakeRepublication()) {
-      WriteWeights(*again);  // lockstep: the transitions thread publishes the new versions
+      PublishControl(engine_->ControlState());  // the round that pins it first, as above
+      WriteWeights(*again);                     // lockstep: the transitions thread publishes the new versions
     }
     const auto now = Clock::now();
     engine_->ReissueStalledEvalRound(now);
@@ -399,6 +402,12 @@ Status LearnerProcess::Run() {
   if (Status status = engine_->FlushMetrics(); !status.ok()) {
     spdlog::error("learner: flushing metrics failed: {}", status.ToString());
     if (result.ok()) result = status;
+  }
+  // A full disk found at the very end: the final line says so, so that the launcher does not restart the learner
+  // into the same failure (the failed write's temporary file is gone, so the free space alone may not show it).
+  if (IsDiskFull(result)) {
+    disk_full_ = true;
+    stopped_by_request_ = false;
   }
   LogProgress("final");
   spdlog::info("learner: ran {:.1f} s; {} batches and {} episode reports received, {} weights ack timeouts",

@@ -475,7 +475,11 @@ TEST(LearnerEngineTest, AStalledRoundIsIssuedAgainWithItsOwnVersionPublishedAgai
     EXPECT_EQ(held, 0u);
   }
   ASSERT_TRUE(engine->OnEpisode(MakeEvalReport(2, 1, 0.0f, false)));
-  EXPECT_EQ(engine->MaybeWeights()->version(), 4u);
+  if (held == 0) {
+    const std::optional<Params> v4 = engine->MaybeWeights();
+    ASSERT_TRUE(v4) << "the round's episode ends the hold";
+    EXPECT_EQ(v4->version(), 4u);
+  }
 
   // Rounds due at 8 and 12 fall due while round 2 runs: the one of 8 is replaced by the one of 12, and listed.
   for (int e = 0; e < 6; ++e) ASSERT_TRUE(engine->OnEpisode(MakeTrainReport(0, 1.0f)));

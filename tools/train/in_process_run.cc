@@ -159,6 +159,8 @@ StatusOr<InProcessResult> RunInProcess(const config::RunConfig& config, const In
     if (ran == 0) engine->WaitForPendingUpdate(std::chrono::milliseconds(1));
     if (auto params = engine->MaybeWeights()) offer_weights(*params);
     if (auto again = engine->TakeRepublication()) {  // an evaluation round's older pinned version
+      control = engine->ControlState();  // the round that pins it first: a worker takes it only for that round
+      offer_control(control);
       for (size_t i = size_t(num_train); i < workers.size(); ++i) {
         if (Status s = workers[i]->OfferWeights(*again); !s.ok()) spdlog::error("in-process: {}", s.ToString());
       }
