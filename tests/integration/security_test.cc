@@ -18,6 +18,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -103,55 +104,85 @@ class SecurityTest : public ::testing::Test {
             std::string(RQF_SOURCE_DIR) + "/deploy/profiles", "--timeout-s", "15", command};
   }
 
-  void RunEnrolledActorsAndIntruders(const std::vector<std::string>& transport_flags, const std::string& label);
+  void RunEnrolledActorsAndIntruders(const std::string& transport, const std::string& label);
 
   std::filesystem::path dir_;
   int domain_ = 0;
   std::string prefix_;
 };
 
-// The enrolled learner and actors with the profiles make-pki.sh writes with `transport_flags`, and the three
-// intruders over the same transport. `label` names the [ MEASURED ] lines.
-void SecurityTest::RunEnrolledActorsAndIntruders(const std::vector<std::string>& transport_flags,
-                                                 const std::string& label) {
-  std::string log;
-  std::vector<std::string> pki_flags = transport_flags;
-  pki_flags.insert(pki_flags.end(), {"--deny-role", "intruder"});
-  ASSERT_TRUE(MakePki("pki", pki_flags, &log)) << log;
-  ASSERT_TRUE(MakePki("rogue", transport_flags, &log)) << log;
-  const std::string pki = (dir_ / "pki").string();
-  const std::string rogue = (dir_ / "rogue").string();
-
-  // The actor's profile with its security properties taken out: same transport, discovery and peers.
-  std::ifstream secure_in(pki + "/actor.xml");
-  std::string plain((std::istreambuf_iterator<char>(secure_in)), std::istreambuf_iterator<char>());
-  const size_t policy = plain.find("<propertiesPolicy>");
-  const std::string policy_end = "</propertiesPolicy>";
-  ASSERT_NE(policy, std::string::npos) << "actor.xml has no propertiesPolicy";
-  plain.erase(policy, plain.find(policy_end) + policy_end.size() - policy);
-  const std::string name = "profile_name=\"rqf.actor\"";
-  ASSERT_NE(plain.find(name), std::string::npos);
-  plain.replace(plain.find(name), name.size(), "profile_name=\"rqf.plain\"");
-  const std::string plain_profile = (dir_ / "plain.xml").string();
-  std::ofstream(plain_profile) << plain;
-
-  std::vector<std::string> learner_args = {RQF_LEARNER_BINARY, "--run-dir", (dir_ / "run").string()};
-  for (const std::string& f : Flags(pki + "/learner.xml")) learner_args.push_back(f);
-  ChildProcess learner(learner_args);
-  ASSERT_TRUE(learner.running());
-  const Clock::time_point start = Clock::now();
-  ASSERT_NE(learner.WaitForLine("{\"event\":\"ready\"", seconds(60)), "")
-      << "the learner did not start with its secure profile:\n"
-      << learner.output();
-
+// The enrolled learner and actors with the profiles make-pki.sh writes for `transport` (udp or tcp), and the
+// three intruders over the same transport. `label` names the [ MEASURED ] lines.
+void SecurityTest::RunEnrolledActorsAndIntruders(const std::string& transport, const std::string& label) {
   // Commands before the actors start (the learner waits for them): the operator's status is answered; a pause
   // sent with an actor's identity is not (Fast DDS refuses that identity a writer on rqf/command, or the learner
   // never matches it), so the run below could not finish if it had been applied.
-  {
+  //
+  // The start gets a second try -- new identities, a new learner on another domain, topic prefix and TCP port
+  // -- when the operator's participant and the learner's never match (no reply within rqf-ctl's timeout): on CI
+  // (2026-12-25) the first secure participants of both transports once never completed Fast DDS 2.9's
+  // handshake ("No key material yet" at the learner for minutes; cause not found, not reproduced here). The
+  // second try must go through, everything after it is checked as before, and the [ RETRY ] line says it
+  // happened. (Another learner on the same TCP port right after a killed one can leave an actor that never
+  // hears it, hence the new port.)
+  std::unique_ptr<ChildProcess> learner;
+  Clock::time_point start;
+  std::string pki, rogue, plain_profile;
+  for (int attempt = 1;; ++attempt) {
+    std::vector<std::string> transport_flags = {"--transport", transport};
+    if (transport == "tcp") {
+      // This test's own port, so that another run on the machine does not hold it.
+      transport_flags.push_back("--tcp-port");
+      transport_flags.push_back(std::to_string(20000 + int((getpid() + 7919 * (attempt - 1)) % 20000)));
+    }
+    std::string log;
+    std::vector<std::string> pki_flags = transport_flags;
+    pki_flags.insert(pki_flags.end(), {"--deny-role", "intruder"});
+    const std::string suffix = "-" + std::to_string(attempt);
+    ASSERT_TRUE(MakePki("pki" + suffix, pki_flags, &log)) << log;
+    ASSERT_TRUE(MakePki("rogue" + suffix, transport_flags, &log)) << log;
+    pki = (dir_ / ("pki" + suffix)).string();
+    rogue = (dir_ / ("rogue" + suffix)).string();
+
+    // The actor's profile with its security properties taken out: same transport, discovery and peers.
+    std::ifstream secure_in(pki + "/actor.xml");
+    std::string plain((std::istreambuf_iterator<char>(secure_in)), std::istreambuf_iterator<char>());
+    const size_t policy = plain.find("<propertiesPolicy>");
+    const std::string policy_end = "</propertiesPolicy>";
+    ASSERT_NE(policy, std::string::npos) << "actor.xml has no propertiesPolicy";
+    plain.erase(policy, plain.find(policy_end) + policy_end.size() - policy);
+    const std::string name = "profile_name=\"rqf.actor\"";
+    ASSERT_NE(plain.find(name), std::string::npos);
+    plain.replace(plain.find(name), name.size(), "profile_name=\"rqf.plain\"");
+    plain_profile = pki + "/plain.xml";  // the profile name is the file's stem
+    std::ofstream(plain_profile) << plain;
+
+    std::filesystem::remove_all(dir_ / "run");
+    std::vector<std::string> learner_args = {RQF_LEARNER_BINARY, "--run-dir", (dir_ / "run").string()};
+    for (const std::string& f : Flags(pki + "/learner.xml")) learner_args.push_back(f);
+    learner = std::make_unique<ChildProcess>(learner_args);
+    ASSERT_TRUE(learner->running());
+    start = Clock::now();
+    ASSERT_NE(learner->WaitForLine("{\"event\":\"ready\"", seconds(60)), "")
+        << "the learner did not start with its secure profile:\n"
+        << learner->output();
     ChildProcess status(Ctl(pki + "/operator.xml", "status"));
     const std::string reply = status.WaitForLine("{\"event\":\"reply\"", seconds(60));
+    const int status_code = status.Wait(seconds(30));
+    if (reply.empty() && attempt == 1) {
+      std::printf("[ RETRY    ] %s: the operator's status got no reply (rqf-ctl exit %d); new identities and a "
+                  "new learner on another domain, prefix and port\n%s\n",
+                  label.c_str(), status_code, status.output().c_str());
+      learner.reset();
+      domain_ = 20 + (domain_ - 20 + 101) % 200;
+      prefix_ = prefix_.substr(0, prefix_.size() - 1) + "_retry/";
+      continue;
+    }
     EXPECT_NE(reply.find("\"result\":\"applied\""), std::string::npos) << status.output();
-    EXPECT_EQ(status.Wait(seconds(30)), 0) << status.output();
+    EXPECT_EQ(status_code, 0) << status.output();
+    break;
+  }
+  {
     ChildProcess pause(Ctl(pki + "/actor.xml", "pause"));
     EXPECT_EQ(pause.WaitForLine("{\"event\":\"reply\"", seconds(60)), "") << pause.output();
     EXPECT_EQ(pause.Wait(seconds(30)), 1) << pause.output();
@@ -168,10 +199,10 @@ void SecurityTest::RunEnrolledActorsAndIntruders(const std::vector<std::string>&
     ASSERT_TRUE(p->running());
   }
 
-  const std::string learner_final = learner.WaitForLine("{\"event\":\"final\"", seconds(240));
+  const std::string learner_final = learner->WaitForLine("{\"event\":\"final\"", seconds(240));
   const double run_s = std::chrono::duration<double>(Clock::now() - start).count();
   ASSERT_NE(learner_final, "") << "the secure smoke run did not finish in 240 s";
-  EXPECT_EQ(learner.Wait(seconds(30)), 0);
+  EXPECT_EQ(learner->Wait(seconds(30)), 0);
   std::printf("[ MEASURED ] %s learner: %s\n", label.c_str(), learner_final.c_str());
 
   long long steps_sent = 0;
@@ -228,15 +259,13 @@ void SecurityTest::RunEnrolledActorsAndIntruders(const std::vector<std::string>&
 }
 
 TEST_F(SecurityTest, EnrolledActorsTrainAndActorsWithoutCertificateOrPermissionsGetNothingIn) {
-  RunEnrolledActorsAndIntruders({"--transport", "udp"}, "secure_udp");
+  RunEnrolledActorsAndIntruders("udp", "secure_udp");
 }
 
 // The same over Fast DDS's TCPv4 transport (make-pki.sh's default, the profile for a lossy network): the
-// learner listens, the others connect, and the intruders over TCP get nothing either. The port is this test's
-// own, so that another run on the machine does not hold it.
+// learner listens, the others connect, and the intruders over TCP get nothing either.
 TEST_F(SecurityTest, OverTcpEnrolledActorsTrainAndActorsWithoutCertificateOrPermissionsGetNothingIn) {
-  const std::string port = std::to_string(20000 + int(getpid() % 20000));
-  RunEnrolledActorsAndIntruders({"--transport", "tcp", "--tcp-port", port}, "secure_tcp");
+  RunEnrolledActorsAndIntruders("tcp", "secure_tcp");
 }
 
 // An actor whose permissions admit it to no domain is refused its participant by Fast DDS's access control
