@@ -115,13 +115,14 @@ class SecurityTest : public ::testing::Test {
 // three intruders over the same transport. `label` names the [ MEASURED ] lines.
 void SecurityTest::RunEnrolledActorsAndIntruders(const std::string& transport, const std::string& label) {
   // Commands before the actors start (the learner waits for them): the operator's status is answered; a pause
-  // sent with an actor's identity is not (Fast DDS refuses that identity a writer on rqf/command, or the learner
-  // never matches it), so the run below could not finish if it had been applied.
+  // sent with an actor's identity is not (Fast DDS refuses that identity a writer on rqf/command, or the
+  // learner never matches it), so the run below could not finish if it had been applied.
   //
   // The start gets a second try -- new identities, a new learner on another domain, topic prefix and TCP port
-  // -- when the operator's participant and the learner's never match (no reply within rqf-ctl's timeout): on CI
-  // (2026-12-25) the first secure participants of both transports once never completed Fast DDS 2.9's
-  // handshake ("No key material yet" at the learner for minutes; cause not found, not reproduced here). The
+  // -- when the operator's participant and the learner's never match (no reply within rqf-ctl's timeout): on
+  // CI (2026-12-25) the first secure participants of both transports once never completed Fast DDS 2.9's
+  // handshake ("No key material yet" at the learner for minutes), and here it happened once in three TCP runs
+  // (cause in Fast DDS not pinned down; rqf-ctl does not recreate its participant as the actors do). The
   // second try must go through, everything after it is checked as before, and the [ RETRY ] line says it
   // happened. (Another learner on the same TCP port right after a killed one can leave an actor that never
   // hears it, hence the new port.)
@@ -170,9 +171,10 @@ void SecurityTest::RunEnrolledActorsAndIntruders(const std::string& transport, c
     const std::string reply = status.WaitForLine("{\"event\":\"reply\"", seconds(60));
     const int status_code = status.Wait(seconds(30));
     if (reply.empty() && attempt == 1) {
-      std::printf("[ RETRY    ] %s: the operator's status got no reply (rqf-ctl exit %d); new identities and a "
-                  "new learner on another domain, prefix and port\n%s\n",
-                  label.c_str(), status_code, status.output().c_str());
+      std::printf(
+          "[ RETRY    ] %s: the operator's status got no reply (rqf-ctl exit %d); new identities and a "
+          "new learner on another domain, prefix and port\n%s\n",
+          label.c_str(), status_code, status.output().c_str());
       learner.reset();
       domain_ = 20 + (domain_ - 20 + 101) % 200;
       prefix_ = prefix_.substr(0, prefix_.size() - 1) + "_retry/";
