@@ -122,10 +122,11 @@ void SecurityTest::RunEnrolledActorsAndIntruders(const std::string& transport, c
   // -- when the operator's participant and the learner's never match (no reply within rqf-ctl's timeout): on
   // CI (2026-12-25) the first secure participants of both transports once never completed Fast DDS 2.9's
   // handshake ("No key material yet" at the learner for minutes), and here it happened once in three TCP runs
-  // (cause in Fast DDS not pinned down; rqf-ctl does not recreate its participant as the actors do). The
-  // second try must go through, everything after it is checked as before, and the [ RETRY ] line says it
-  // happened. (Another learner on the same TCP port right after a killed one can leave an actor that never
-  // hears it, hence the new port.)
+  // (cause in Fast DDS not pinned down). rqf-ctl now starts over with a new participant every
+  // --rejoin-after-s (5 s), which got such a stall through here; the second try stays for a stall it does not
+  // cure. The second try must go through, everything after it is checked as before, and the [ RETRY ] line
+  // says it happened. (Another learner on the same TCP port right after a killed one can leave an actor that
+  // never hears it, hence the new port.)
   std::unique_ptr<ChildProcess> learner;
   Clock::time_point start;
   std::string pki, rogue, plain_profile;

@@ -65,6 +65,7 @@ struct Flags {
   rqf::transport::ParticipantOptions dds;
   double timeout_s = 10;
   int retry_ms = 1000;
+  double rejoin_after_s = 5;
   std::string operator_name;
   std::string command_id;
   std::string log_level = "warn";
@@ -164,30 +165,50 @@ rqf::Status RunCtl(const Flags& flags, const CLI::App& app) {
                        rqf::ctl::BuildCommand(flags.command, run_id, command_id, operator_name));
 
   std::unique_ptr<rqf::transport::Participant> participant;
-  RQF_RETURN_IF_ERROR(
-      rqf::transport::ToStatus(rqf::transport::Participant::Create(dds, &participant), "joining DDS"));
-  if (run_id.empty()) {
-    RQF_ASSIGN_OR_RETURN(run_id, DiscoverRunId(*participant, deadline));
-    command.run_id(run_id);
-  }
-
   std::unique_ptr<rqf::transport::Reader<rqf::CommandReply>> replies;
   std::unique_ptr<rqf::transport::Writer<rqf::OperatorCommand>> commands;
-  RQF_RETURN_IF_ERROR(
-      rqf::transport::ToStatus(rqf::transport::Reader<rqf::CommandReply>::Create(*participant, &replies),
-                               "creating the reply reader"));
-  RQF_RETURN_IF_ERROR(
-      rqf::transport::ToStatus(rqf::transport::Writer<rqf::OperatorCommand>::Create(*participant, &commands),
-                               "creating the command writer"));
-  const std::string where = fmt::format("{} on DDS domain {} (profile {})", commands->topic_name(), dds.domain_id,
-                                        participant->profile());
+  std::string where;
   auto remaining = [&] { return std::max(Clock::duration::zero(), deadline - Clock::now()); };
-  // A command written before the learner's reader matched would not reach it (the topic is volatile).
-  if (!commands->WaitForMatchedReaders(1, remaining()).ok() || !replies->WaitForMatchedWriters(1, remaining()).ok()) {
-    return rqf::Status(rqf::StatusCode::kFailedPrecondition,
-                       fmt::format("no learner matched {} within {:g} s (is the run going? under DDS-Security, is this "
-                                   "the operator's identity?)",
-                                   where, flags.timeout_s));
+  // A command written before the learner's reader matched would not reach it (the topic is volatile), so the
+  // learner's endpoints must match first. Under DDS-Security, Fast DDS 2.9 can leave the authentication of a
+  // participant with the learner stalled for good (seen over TCP and UDP: no match for minutes, "No key
+  // material yet" at the learner); a new participant starts a new handshake. So when nothing matched within
+  // --rejoin-after-s, rqf-ctl starts over with a new participant, until --timeout-s is spent.
+  const auto rejoin =
+      std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(flags.rejoin_after_s));
+  for (int participants = 1;; ++participants) {
+    RQF_RETURN_IF_ERROR(
+        rqf::transport::ToStatus(rqf::transport::Participant::Create(dds, &participant), "joining DDS"));
+    if (run_id.empty()) {
+      RQF_ASSIGN_OR_RETURN(run_id, DiscoverRunId(*participant, deadline));
+      command.run_id(run_id);
+    }
+    RQF_RETURN_IF_ERROR(
+        rqf::transport::ToStatus(rqf::transport::Reader<rqf::CommandReply>::Create(*participant, &replies),
+                                 "creating the reply reader"));
+    RQF_RETURN_IF_ERROR(rqf::transport::ToStatus(
+        rqf::transport::Writer<rqf::OperatorCommand>::Create(*participant, &commands),
+        "creating the command writer"));
+    where = fmt::format("{} on DDS domain {} (profile {})", commands->topic_name(), dds.domain_id,
+                        participant->profile());
+    const auto join_deadline = std::min(deadline, Clock::now() + rejoin);
+    auto before_rejoin = [&] { return std::max(Clock::duration::zero(), join_deadline - Clock::now()); };
+    if (commands->WaitForMatchedReaders(1, before_rejoin()).ok() &&
+        replies->WaitForMatchedWriters(1, before_rejoin()).ok()) {
+      break;
+    }
+    if (remaining() == Clock::duration::zero()) {
+      return rqf::Status(
+          rqf::StatusCode::kFailedPrecondition,
+          fmt::format("no learner matched {} within {:g} s ({} DDS participant(s); is the run going? "
+                      "under DDS-Security, is this the operator's identity?)",
+                      where, flags.timeout_s, participants));
+    }
+    spdlog::warn("rqf-ctl: no learner matched {} within {:g} s; a new DDS participant ({})", where,
+                 flags.rejoin_after_s, participants + 1);
+    commands.reset();
+    replies.reset();
+    participant.reset();
   }
   spdlog::info("rqf-ctl: sending {} ({}) to run '{}' on {}", flags.command.kind, command_id, run_id, where);
 
@@ -255,6 +276,11 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--retry-ms", flags.retry_ms, "The command is sent again this often until a reply comes")
       ->check(CLI::Range(50, 60000))
+      ->capture_default_str();
+  app.add_option("--rejoin-after-s", flags.rejoin_after_s,
+                 "With no learner matched after this long, start over with a new DDS participant (a stalled "
+                 "DDS-Security handshake gets a new one)")
+      ->check(CLI::Range(0.5, 3600.0))
       ->capture_default_str();
   app.add_option("--operator", flags.operator_name, "Who sends it, for the learner's log (default: $USER@host)");
   app.add_option("--command-id", flags.command_id,

@@ -173,9 +173,12 @@ class CtlTest(unittest.TestCase):
         final = json.loads([line for line in out.splitlines() if line.startswith('{"event":"final"')][-1])
         self.assertFalse(final["completed"])
         self.assertTrue(final["stopped_by_request"])
-        # With the run gone, nobody answers: exit 1 after the timeout.
-        rc, reply, _ = self.ctl("status", timeout_s=2)
+        # With the run gone, nobody answers: exit 1 after the timeout, having started over with a new DDS
+        # participant every --rejoin-after-s (what gets a stalled DDS-Security handshake going again).
+        rc, reply, stderr = self.ctl("--rejoin-after-s", "0.5", "status", timeout_s=2)
         self.assertEqual((rc, reply), (1, None))
+        self.assertIn("a new DDS participant (2)", stderr)
+        self.assertRegex(stderr, r"no learner matched .* within 2 s \(\d+ DDS participant\(s\)")
 
 
 if __name__ == "__main__":
