@@ -31,13 +31,15 @@ class NotARunDirError(RunDirError):
 
 
 class EvalRound:
-    __slots__ = ("round", "global_episode", "episodes", "mean_return", "stable_fraction", "final_test", "phase")
+    __slots__ = ("round", "global_episode", "episodes", "mean_return", "ci95", "stable_fraction", "final_test",
+                 "phase")
 
     def __init__(self, row):
         self.round = int(row["round"])
         self.global_episode = int(row["global_episode"])
         self.episodes = int(row["episodes"])
         self.mean_return = float(row["mean_return"])
+        self.ci95 = float(row["ci95"])  # half width of the mean return's 95% interval
         self.stable_fraction = float(row["stable_fraction"])
         self.final_test = int(row["final_test"]) == 1
         self.phase = int(row["phase"])

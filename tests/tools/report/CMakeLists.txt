@@ -18,3 +18,7 @@ set_tests_properties(report_output_test PROPERTIES LABELS unit TIMEOUT 120
 add_test(NAME strength_table_test COMMAND ${RQF_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/strength_table_test.py)
 set_tests_properties(strength_table_test PROPERTIES LABELS unit TIMEOUT 120
                      ENVIRONMENT "RQF_STRENGTH_TABLE=${CMAKE_BINARY_DIR}/tools/report/rqf-strength-table")
+# rqf-broken-agent-table against a hand computation on a fabricated run.
+add_test(NAME broken_agent_table_test COMMAND ${RQF_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/broken_agent_table_test.py)
+set_tests_properties(broken_agent_table_test PROPERTIES LABELS unit TIMEOUT 120
+                     ENVIRONMENT "RQF_BROKEN_AGENT_TABLE=${CMAKE_BINARY_DIR}/tools/report/rqf-broken-agent-table")
