@@ -137,8 +137,13 @@ Status CsvWriter::DropRowsAfter(int64_t last_key) {
   size_t start = 0;
   bool header = true;
   while (start < contents.size()) {
-    size_t end = contents.find('\n', start);
-    if (end == std::string::npos) end = contents.size() - 1;
+    const size_t end = contents.find('\n', start);
+    if (end == std::string::npos) {
+      // A torn last row (a write the disk cut short): not a row, whatever its key, and the next row must not
+      // be appended to it.
+      spdlog::warn("{}: dropping a torn last row of {} bytes", path_.string(), contents.size() - start);
+      break;
+    }
     const std::string line = contents.substr(start, end - start + 1);
     start = end + 1;
     if (!header) {

@@ -80,6 +80,23 @@ TEST(CsvWriterTest, DropsRowsAfterAKey) {
   std::filesystem::remove_all(dir);
 }
 
+TEST(CsvWriterTest, DroppingRowsAfterAKeyDropsATornLastRowWhoseKeyIsBelowIt) {
+  const auto dir = TempDir("drop_torn");
+  auto writer = CsvWriter::Open(dir / "a.csv", {"k", "v"});
+  ASSERT_TRUE(writer.ok());
+  for (int k = 1; k <= 2; ++k) ASSERT_TRUE(writer->AppendRow({std::to_string(k), "v"}).ok());
+  ASSERT_TRUE(writer->Flush().ok());
+  {
+    std::ofstream out(dir / "a.csv", std::ios::app);
+    out << "3,ha";  // row 3 cut short by a full disk
+  }
+  ASSERT_TRUE(writer->DropRowsAfter(5).ok());
+  ASSERT_TRUE(writer->AppendRow({"3", "whole"}).ok());
+  ASSERT_TRUE(writer->Flush().ok());
+  EXPECT_EQ(Read(dir / "a.csv"), "k,v\n1,v\n2,v\n3,whole\n");
+  std::filesystem::remove_all(dir);
+}
+
 TEST(CsvWriterTest, FormatsNumbers) {
   EXPECT_EQ(CsvNumber(3), "3");
   EXPECT_EQ(CsvNumber(-0.5), "-0.5");
