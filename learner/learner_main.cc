@@ -67,7 +67,12 @@ struct Flags {
   int64_t test_drop_every_nth_batch = 0;
 };
 
+// Whether the final line of the run is out (PrintFinalLine); a learner that fails before its run prints a
+// short one.
+bool final_line_printed = false;
+
 void PrintFinalLine(const rqf::LearnerProcessSummary& s, uint64_t weights_hash) {
+  final_line_printed = true;
   std::string rejected = "{";
   for (const auto& [reason, count] : s.stats.rejected_by_reason) {
     if (rejected.size() > 1) rejected += ',';
@@ -303,5 +308,13 @@ int main(int argc, char** argv) {
   rqf::InstallStopSignalHandlers();
 
   const rqf::Status status = RunLearner(flags, app);
+  if (!final_line_printed && rqf::IsDiskFull(status)) {
+    // A full disk before the run began (the CSVs, the checkpoint of the start, a resume's CSVs cut back to
+    // its checkpoint): rqf-launch reads disk_full here and does not restart the learner into the same error.
+    rqf::JsonLine line;
+    line.Add("event", "final").Add("done", false).Add("stopped_by_request", false).Add("disk_full", true);
+    line.Add("error", status.ToString());
+    line.Print();
+  }
   return rqf::transport::FinishProcess("rqf-learner", status);
 }

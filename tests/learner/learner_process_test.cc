@@ -693,6 +693,37 @@ TEST_F(LearnerProcessTest, BadRunDirectoriesAreRefusedBeforeAnythingIsWritten) {
   EXPECT_FALSE(std::filesystem::exists(started / "eval.csv"));
 }
 
+// Issue 30: a learner whose disk is full before its run begins (here its checkpoint of the start does not
+// fit) says so in a final line with disk_full, which rqf-launch reads so as not to restart it into the same
+// error, and exits 1. The run directory is a 64 KiB tmpfs in a mount namespace of the test's own (unshare).
+TEST_F(LearnerProcessTest, AFullDiskBeforeTheRunBeginsIsSaidInTheFinalLine) {
+  const std::filesystem::path mount_point = run_dir_.string() + "_tmpfs";
+  std::filesystem::create_directories(mount_point);
+  const std::string probe =
+      "/usr/bin/unshare --mount --map-root-user -- /bin/sh -c \"mount -t tmpfs -o size=64k "
+      "tmpfs '" +
+      mount_point.string() + "'\" >/dev/null 2>&1";
+  if (std::system(probe.c_str()) != 0) {
+    std::filesystem::remove(mount_point);
+    GTEST_SKIP() << "no mount namespace with a tmpfs here: " << probe;
+  }
+  const std::string command = "mount -t tmpfs -o size=64k tmpfs '" + mount_point.string() +
+                              "' || exit 77; '" + RQF_LEARNER_BINARY + "' --config '" + SmokeConfigPath() +
+                              "' --run-dir '" + (mount_point / "run").string() + "' --dds-domain " +
+                              std::to_string(options_.domain_id) + " --dds-prefix '" + options_.topic_prefix +
+                              "' 2>/dev/null";
+  ChildProcess learner({"/usr/bin/unshare", "--mount", "--map-root-user", "--", "/bin/sh", "-c", command});
+  const std::string final_line = learner.WaitForLine("{\"event\":\"final\"", std::chrono::seconds(60));
+  const int code = learner.Wait(std::chrono::seconds(30));
+  std::filesystem::remove(mount_point);
+  ASSERT_NE(code, 77) << "the tmpfs could not be mounted although the probe could";
+  EXPECT_EQ(code, 1) << learner.output();
+  ASSERT_FALSE(final_line.empty()) << learner.output();
+  EXPECT_EQ(json_fields::JsonBool(final_line, "disk_full"), true) << final_line;
+  EXPECT_EQ(json_fields::JsonBool(final_line, "done"), false) << final_line;
+  EXPECT_NE(final_line.find("No space left on device"), std::string::npos) << final_line;
+}
+
 // The learner is killed mid-run (SIGKILL) and restarted with --resume while its actors live on, over the
 // local profile (shared memory). The restarted learner must not take the killed one's participant id: Fast
 // DDS 2.9 then reuses the dead process's shared-memory ports, and the surviving actors' participant
