@@ -130,6 +130,10 @@ Status CsvWriter::Flush() {
 }
 
 Status CsvWriter::DropRowsAfter(int64_t last_key) {
+  return DropRows([last_key](int64_t key) { return key > last_key; });
+}
+
+Status CsvWriter::DropRows(const std::function<bool(int64_t key)>& drop) {
   RQF_RETURN_IF_ERROR(Flush());
   std::string contents;
   RQF_RETURN_IF_ERROR(ReadWhole(path_, &contents));
@@ -149,7 +153,7 @@ Status CsvWriter::DropRowsAfter(int64_t last_key) {
     if (!header) {
       char* parse_end = nullptr;
       const long long key = std::strtoll(line.c_str(), &parse_end, 10);
-      if (parse_end != line.c_str() && key > last_key) continue;
+      if (parse_end != line.c_str() && drop(key)) continue;
     }
     header = false;
     kept += line;

@@ -12,6 +12,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -43,6 +44,8 @@ class CsvWriter {
   // Removes, atomically, every row whose first field parses as an integer greater than `last_key`
   // (e.g. the rows of episodes after the checkpoint a run resumes from), then reopens for appending.
   Status DropRowsAfter(int64_t last_key);
+  // The same for the rows whose key `drop` says (a row whose first field is no integer is kept).
+  Status DropRows(const std::function<bool(int64_t key)>& drop);
 
  private:
   CsvWriter(std::filesystem::path path, std::vector<std::string> columns, std::FILE* file)

@@ -1,5 +1,7 @@
 #include "learner/evaluation_rounds.h"
 
+#include <algorithm>
+
 #include <spdlog/spdlog.h>
 
 #include "learner/round_statistics.h"
@@ -155,12 +157,26 @@ std::optional<EvalRoundResult> EvaluationRounds::AddEpisode(const EvalEpisode& e
   return result;
 }
 
-void EvaluationRounds::Restore(int64_t rounds_done, int64_t final_tests_done, int64_t global_episodes) {
+std::vector<EvalRoundRequest> EvaluationRounds::UnfinishedRounds() const {
+  std::vector<EvalRoundRequest> rounds;
+  if (active_) rounds.push_back(*active_);
+  rounds.insert(rounds.end(), queue_.begin(), queue_.end());
+  return rounds;
+}
+
+void EvaluationRounds::Restore(int64_t rounds_done, int64_t final_tests_done, int64_t global_episodes,
+                               uint64_t next_round_id, const std::vector<EvalRoundRequest>& unfinished) {
   rounds_done_ = rounds_done;
   final_tests_done_ = final_tests_done;
-  next_round_id_ = uint64_t(rounds_done + final_tests_done) + 1;
+  next_round_id_ = std::max(next_round_id, uint64_t(rounds_done + final_tests_done) + 1);
   queue_.clear();
   active_.reset();
+  missed_.clear();
+  for (const EvalRoundRequest& round : unfinished) {
+    if (round.final_test) continue;
+    missed_.push_back({round.global_episode, round.pinned_version,
+                       "not finished when the learner stopped (resumed from a checkpoint)"});
+  }
   if (every_episodes_ > 0) next_periodic_due_ = (global_episodes / every_episodes_ + 1) * every_episodes_;
 }
 

@@ -112,10 +112,18 @@ class EvaluationRounds {
   int64_t coalesced_rounds() const { return coalesced_rounds_; }  // periodic rounds replaced (missed)
   int64_t reissued_rounds() const { return reissued_rounds_; }
 
+  // The id the next requested round gets.
+  uint64_t next_round_id() const { return next_round_id_; }
+  // The rounds active or queued (due, not finished): a checkpoint keeps them, so that a learner resumed from
+  // it lists the periodic ones as missed.
+  std::vector<EvalRoundRequest> UnfinishedRounds() const;
+
   // For a resumed learner: rounds completed so far; the next periodic round is the next multiple of
-  // every_episodes after global_episodes. An unfinished round is not resumed (it is requested anew when
-  // it falls due again).
-  void Restore(int64_t rounds_done, int64_t final_tests_done, int64_t global_episodes);
+  // every_episodes after global_episodes; round ids go on from `next_round_id` (0: rounds done + final tests
+  // + 1, as in a checkpoint without it). An unfinished round is not resumed: the periodic ones in
+  // `unfinished` are listed as missed (TakeMissed), a final test is queued again by the learner.
+  void Restore(int64_t rounds_done, int64_t final_tests_done, int64_t global_episodes,
+               uint64_t next_round_id = 0, const std::vector<EvalRoundRequest>& unfinished = {});
 
  private:
   const int64_t every_episodes_;

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <set>
 #include <utility>
 
 #include <spdlog/spdlog.h>
@@ -1035,6 +1036,14 @@ Status LearnerEngine::FillCheckpoint(checkpoint::Checkpoint* checkpoint, learner
     for (const auto& [version, episodes] : version_episodes_) (*sidecar.mutable_version_episodes())[version] = episodes;
     for (const auto& [agent, since] : locked_since_) (*sidecar.mutable_locked_since())[agent] = since;
     for (int agent : zero_action_agents_) sidecar.add_zero_action_agents(agent);
+    sidecar.set_next_eval_round_id(eval_.next_round_id());
+    for (const EvalRoundRequest& round : eval_.UnfinishedRounds()) {
+      learner::UnfinishedEvalRound* unfinished = sidecar.add_unfinished_eval_rounds();
+      unfinished->set_round_id(round.round_id);
+      unfinished->set_global_episode(round.global_episode);
+      unfinished->set_pinned_version(round.pinned_version);
+      unfinished->set_final_test(round.final_test);
+    }
     if (metrics_) RQF_RETURN_IF_ERROR(metrics_->Flush());
   }
   team_learner_.Encode(&ckpt);
@@ -1191,7 +1200,19 @@ Status LearnerEngine::Restore(const std::filesystem::path& checkpoint_file) {
   version_episodes_ = std::map<uint64_t, int64_t>(sidecar.version_episodes().begin(), sidecar.version_episodes().end());
   weights_published_ = ckpt.counters().weights_published();
   global_episodes_ = ckpt.counters().global_episodes();
-  eval_.Restore(ckpt.counters().eval_rounds_done(), ckpt.counters().final_tests_done(), global_episodes_);
+  std::vector<EvalRoundRequest> unfinished_rounds;
+  std::set<int64_t> unfinished_round_ids;
+  for (const learner::UnfinishedEvalRound& round : sidecar.unfinished_eval_rounds()) {
+    EvalRoundRequest request;
+    request.round_id = round.round_id();
+    request.global_episode = round.global_episode();
+    request.pinned_version = round.pinned_version();
+    request.final_test = round.final_test();
+    unfinished_rounds.push_back(request);
+    unfinished_round_ids.insert(int64_t(round.round_id()));
+  }
+  eval_.Restore(ckpt.counters().eval_rounds_done(), ckpt.counters().final_tests_done(), global_episodes_,
+                sidecar.next_eval_round_id(), unfinished_rounds);
   episodes_rejected_.clear();
   for (const auto& [reason, count] : sidecar.episodes_rejected()) episodes_rejected_[reason] = count;
   // Whether the end-of-training test was already done: one final test per phase-ending event applied,
@@ -1220,9 +1241,10 @@ Status LearnerEngine::Restore(const std::filesystem::path& checkpoint_file) {
   RefreshUpdateGraphLocked();
   window_ = Window{};
   if (metrics_) {
-    RQF_RETURN_IF_ERROR(metrics_->DropRowsAfter(
-        global_episodes_, ckpt.counters().eval_rounds_done() + ckpt.counters().final_tests_done(),
-        ckpt.counters().updates()));
+    // eval.csv's rows are keyed by round id: those of rounds requested after the checkpoint go, and those of
+    // rounds unfinished at it (a row written after it).
+    RQF_RETURN_IF_ERROR(metrics_->DropRowsAfter(global_episodes_, int64_t(eval_.next_round_id()) - 1,
+                                                ckpt.counters().updates(), unfinished_round_ids));
   }
   AdvanceLocked();
   spdlog::info("learner: resumed from {}: {} updates, {} episodes, {} env steps, weights version {}{}",

@@ -188,7 +188,8 @@ Status LearnerMetrics::AppendMissedEval(const MissedEvalRound& missed) {
   return eval_missed_->Flush();
 }
 
-Status LearnerMetrics::DropRowsAfter(int64_t global_episodes, int64_t eval_rounds, int64_t updates) {
+Status LearnerMetrics::DropRowsAfter(int64_t global_episodes, int64_t last_eval_round, int64_t updates,
+                                     const std::set<int64_t>& unfinished_eval_rounds) {
   RQF_RETURN_IF_ERROR(train_.DropRowsAfter(global_episodes));
   // Rounds missed after the checkpoint fall due again.
   if (!eval_missed_ && std::filesystem::exists(run_dir_ / kEvalMissedFile)) {
@@ -205,7 +206,8 @@ Status LearnerMetrics::DropRowsAfter(int64_t global_episodes, int64_t eval_round
   if (detections_) {
     RQF_RETURN_IF_ERROR(detections_->DropRowsAfter(global_episodes));
   }
-  RQF_RETURN_IF_ERROR(eval_.DropRowsAfter(eval_rounds));
+  RQF_RETURN_IF_ERROR(eval_.DropRows(
+      [&](int64_t round) { return round > last_eval_round || unfinished_eval_rounds.count(round) > 0; }));
   return learner_.DropRowsAfter(updates);
 }
 

@@ -18,6 +18,7 @@
 #include <filesystem>
 #include <map>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -110,7 +111,9 @@ class LearnerMetrics {
   Status AppendEvent(const EventRow& row);
   Status Flush();
   // Drops rows after the given keys (see above).
-  Status DropRowsAfter(int64_t global_episodes, int64_t eval_rounds, int64_t updates);
+  // eval.csv keeps the rounds up to `last_eval_round` but those in `unfinished_eval_rounds`.
+  Status DropRowsAfter(int64_t global_episodes, int64_t last_eval_round, int64_t updates,
+                       const std::set<int64_t>& unfinished_eval_rounds = {});
 
   void set_flush_interval(std::chrono::milliseconds interval) { flush_interval_ = interval; }
 

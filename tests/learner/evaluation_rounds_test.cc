@@ -197,6 +197,43 @@ TEST(EvaluationRoundsTest, AReissuedRoundHasANewIdKeepsItsVersionAndEpisodeAndDr
   EXPECT_TRUE(rounds.PinnedVersions().empty());
 }
 
+// Issue 30: round ids run ahead of the rounds done (a reissued round takes a new id), and a checkpoint keeps
+// the id to go on from and the rounds not finished; a learner resumed from it goes on with new ids
+// (eval.csv's keys) and lists the unfinished periodic rounds as missed, not the final test (the learner
+// queues that again).
+TEST(EvaluationRoundsTest, AResumeGoesOnWithTheCheckpointsRoundIdsAndListsItsUnfinishedRoundsAsMissed) {
+  EvaluationRounds before(/*every_episodes=*/10, /*episodes_per_round=*/1, 0, /*final_test_episodes=*/1);
+  before.OnTrainingEpisodes(10, /*version=*/1);
+  ASSERT_TRUE(before.Activate(1));
+  ASSERT_TRUE(before.Reissue());  // round 1 becomes round 2
+  ASSERT_TRUE(before.AddEpisode(Episode(*before.active(), 1.0, false)));
+  before.OnTrainingEpisodes(20, /*version=*/2);
+  ASSERT_TRUE(before.Activate(2));  // round 3, due at 20, unfinished at the checkpoint
+  ASSERT_TRUE(before.QueueFinalTest(20, /*phase=*/0));
+  EXPECT_EQ(before.rounds_done(), 1);
+  EXPECT_EQ(before.next_round_id(), 4u) << "ids 1 (reissued), 2 (done) and 3 (active) are taken";
+  const std::vector<EvalRoundRequest> unfinished = before.UnfinishedRounds();
+  ASSERT_EQ(unfinished.size(), 2u);
+  EXPECT_EQ(unfinished[0].round_id, 3u);
+  EXPECT_TRUE(unfinished[1].final_test);
+
+  EvaluationRounds resumed(10, 1, 0, 1);
+  resumed.Restore(/*rounds_done=*/1, /*final_tests_done=*/0, /*global_episodes=*/25, before.next_round_id(),
+                  unfinished);
+  const std::vector<MissedEvalRound> missed = resumed.TakeMissed();
+  ASSERT_EQ(missed.size(), 1u) << "the periodic round only";
+  EXPECT_EQ(missed[0].global_episode, 20);
+  EXPECT_EQ(missed[0].pinned_version, 2u);
+  EXPECT_NE(missed[0].reason.find("resumed from a checkpoint"), std::string::npos) << missed[0].reason;
+  resumed.OnTrainingEpisodes(30, /*version=*/5);
+  ASSERT_TRUE(resumed.Activate(5));
+  EXPECT_EQ(resumed.active()->round_id, 4u) << "not 2, the id of a row eval.csv has";
+
+  EvaluationRounds old_checkpoint(10, 1, 0, 1);
+  old_checkpoint.Restore(1, 0, 25);  // a checkpoint without the id: rounds + final tests + 1
+  EXPECT_EQ(old_checkpoint.next_round_id(), 2u);
+}
+
 TEST(EvaluationRoundsTest, APeriodicRoundMeasuresThePhaseItRunsInAndAFinalTestItsOwn) {
   EvaluationRounds rounds(/*every_episodes=*/10, /*episodes_per_round=*/1, /*trajectories_to_keep=*/0,
                           /*final_test_episodes=*/1);

@@ -506,7 +506,34 @@ TEST(LearnerEngineTest, AStalledRoundIsIssuedAgainWithItsOwnVersionPublishedAgai
   EXPECT_EQ(missed[0], "global_episode,version,reason");
   EXPECT_EQ(missed[1].substr(0, 4), "8,4,");
   EXPECT_NE(missed[1].find("episode 12"), std::string::npos) << missed[1];
+
+  // A checkpoint while round 3 runs; round 3 finishes after it; the learner dies and resumes from it.
+  // eval.csv keeps round 2's row (one round done, but its id is 2), drops round 3's (written after the
+  // checkpoint), and round 3 is listed as missed; the next round's id is 4, not one that eval.csv has had.
+  const StatusOr<std::filesystem::path> checkpoint = engine->WriteCheckpoint();
+  ASSERT_TRUE(checkpoint.ok()) << checkpoint.status().ToString();
+  for (int e = 0; e < 3; ++e) ASSERT_TRUE(engine->OnEpisode(MakeEvalReport(3, 4, 7.0f, false)));
+  EXPECT_EQ(engine->Stats().eval_rounds_done, 2);
+  ASSERT_TRUE(engine->FlushMetrics().ok());
+  ASSERT_EQ(ReadLines(run_dir / "eval.csv").size(), 3u);
   engine.reset();
+  auto resumed = MakeEngine(config, run_dir);
+  ASSERT_TRUE(resumed->Restore(*checkpoint).ok());
+  ASSERT_TRUE(resumed->FlushMetrics().ok());
+  const auto eval_after = ReadLines(run_dir / "eval.csv");
+  ASSERT_EQ(eval_after.size(), 2u);
+  EXPECT_EQ(eval_after[1].substr(0, 6), "2,4,1,");
+  const auto missed_after = ReadLines(run_dir / "eval_missed.csv");
+  ASSERT_EQ(missed_after.size(), 3u);
+  EXPECT_EQ(missed_after[2].substr(0, 5), "12,4,");
+  EXPECT_NE(missed_after[2].find("resumed from a checkpoint"), std::string::npos) << missed_after[2];
+  EXPECT_EQ(resumed->Stats().eval_rounds_done, 1);
+  for (int e = 0; e < 4; ++e)
+    ASSERT_TRUE(resumed->OnEpisode(MakeTrainReport(0, 1.0f)));  // episode 18: due at 16
+  (void)resumed->MaybeWeights();                                // the resumed learner's first publication
+  const EvalRequest after_resume = resumed->ControlState().eval_request();
+  EXPECT_EQ(after_resume.round_id(), 4u);
+  resumed.reset();
   std::filesystem::remove_all(run_dir);
 }
 
