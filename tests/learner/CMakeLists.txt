@@ -15,6 +15,7 @@ rqf_add_test(NAME experiment_schedule_test SOURCES experiment_schedule_test.cc L
 rqf_add_test(NAME evaluation_rounds_test SOURCES evaluation_rounds_test.cc LIBS rqf_learner_engine LABELS unit
              TIMEOUT 60)
 rqf_add_test(NAME csv_writer_test SOURCES csv_writer_test.cc LIBS rqf_learner_engine LABELS unit TIMEOUT 60)
+rqf_add_test(NAME learner_metrics_test SOURCES learner_metrics_test.cc LIBS rqf_learner_engine LABELS unit TIMEOUT 60)
 rqf_add_test(NAME learner_engine_test SOURCES learner_engine_test.cc LIBS rqf_learner_engine LABELS unit TIMEOUT 120)
 rqf_add_test(NAME operator_command_test SOURCES operator_command_test.cc LIBS rqf_learner_engine LABELS unit TIMEOUT 60)
 rqf_add_test(NAME replay_snapshot_test SOURCES replay_snapshot_test.cc LIBS rqf_learner_engine LABELS unit TIMEOUT 60)

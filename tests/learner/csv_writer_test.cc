@@ -1,5 +1,4 @@
 #include "learner/csv_writer.h"
-#include "learner/learner_metrics.h"
 
 #include <unistd.h>
 
@@ -102,50 +101,6 @@ TEST(CsvWriterTest, FormatsNumbers) {
   EXPECT_EQ(CsvNumber(-0.5), "-0.5");
   EXPECT_EQ(CsvNumber(std::nan("")), "nan");
   EXPECT_EQ(CsvNumber(1.0 / 3.0), "0.333333333");
-}
-
-// A run begun before eval.csv had its weights_episode column resumes: its rows go on without it.
-TEST(LearnerMetricsTest, AnEvalCsvBegunWithoutWeightsEpisodeGoesOnWithoutIt) {
-  const auto dir = TempDir("old_eval");
-  const std::string old_header =
-      "round,global_episode,version,episodes,mean_return,ci95,stddev,stable_fraction,mean_length,final_test,phase\n";
-  {
-    std::ofstream out(dir / "eval.csv");
-    out << old_header << "1,4,1,3,20,24.8,10,0.5,100,0,0\n";
-  }
-  {
-    auto metrics = LearnerMetrics::Open(dir, /*num_agents=*/4, /*reject_reasons=*/{});
-    ASSERT_TRUE(metrics.ok()) << metrics.status().ToString();
-    EvalRoundResult result;
-    result.request.round_id = 2;
-    result.request.global_episode = 8;
-    result.request.pinned_version = 5;
-    result.request.weights_episode = 7;
-    result.episodes = 1;
-    ASSERT_TRUE(metrics->AppendEval(result).ok());
-  }
-  const std::string text = Read(dir / "eval.csv");
-  EXPECT_EQ(text.substr(0, old_header.size()), old_header);
-  EXPECT_NE(text.find("\n2,8,5,1,"), std::string::npos) << text;
-  EXPECT_EQ(text.find(",7\n"), std::string::npos) << text;
-  // A new run has the column, last.
-  const auto fresh = TempDir("new_eval");
-  {
-    auto metrics = LearnerMetrics::Open(fresh, 4, {});
-    ASSERT_TRUE(metrics.ok());
-    EvalRoundResult result;
-    result.request.round_id = 1;
-    result.request.weights_episode = 7;
-    result.episodes = 1;
-    ASSERT_TRUE(metrics->AppendEval(result).ok());
-  }
-  const std::string fresh_text = Read(fresh / "eval.csv");
-  EXPECT_EQ(fresh_text.substr(0, fresh_text.find('\n')),
-            "round,global_episode,version,episodes,mean_return,ci95,stddev,stable_fraction,mean_length,final_test,"
-            "phase,weights_episode");
-  EXPECT_EQ(fresh_text.substr(fresh_text.size() - 3), ",7\n");
-  std::filesystem::remove_all(dir);
-  std::filesystem::remove_all(fresh);
 }
 
 }  // namespace
