@@ -3,6 +3,7 @@
 
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
+#include "common/transport/wire_types.h"
 #include "idl/commandPubSubTypes.h"
 #include "idl/controlPubSubTypes.h"
 #include "idl/episode_reportPubSubTypes.h"
@@ -12,36 +13,16 @@
 
 namespace rqf::transport {
 
+// The generated type support of each wire type (wire_types.h): fastddsgen names it <type>PubSubType.
 template <typename T>
 struct PubSubTypeOf;
-template <>
-struct PubSubTypeOf<TransitionBatch> {
-  using Type = TransitionBatchPubSubType;
-};
-template <>
-struct PubSubTypeOf<EpisodeReport> {
-  using Type = EpisodeReportPubSubType;
-};
-template <>
-struct PubSubTypeOf<Params> {
-  using Type = ParamsPubSubType;
-};
-template <>
-struct PubSubTypeOf<Control> {
-  using Type = ControlPubSubType;
-};
-template <>
-struct PubSubTypeOf<ProcessHeartbeat> {
-  using Type = ProcessHeartbeatPubSubType;
-};
-template <>
-struct PubSubTypeOf<OperatorCommand> {
-  using Type = OperatorCommandPubSubType;
-};
-template <>
-struct PubSubTypeOf<CommandReply> {
-  using Type = CommandReplyPubSubType;
-};
+#define RQF_PUB_SUB_TYPE_OF(type, topic, suffix, dds_name) \
+  template <>                                              \
+  struct PubSubTypeOf<type> {                              \
+    using Type = type##PubSubType;                         \
+  };
+RQF_WIRE_TYPES(RQF_PUB_SUB_TYPE_OF)
+#undef RQF_PUB_SUB_TYPE_OF
 
 template <typename T>
 eprosima::fastdds::dds::TypeSupport MakeTypeSupport() {

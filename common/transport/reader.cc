@@ -127,9 +127,8 @@ template <typename T>
 TransportStatus Reader<T>::Create(const Participant& participant, const TopicQos& qos,
                                   std::unique_ptr<Reader>* reader) {
   std::unique_ptr<ReaderCore> core;
-  TransportStatus status =
-      ReaderCore::Create(participant.core(), participant.TopicName(TopicSuffix(TopicOf<T>::kTopic)),
-                         MakeTypeSupport<T>(), qos, &core);
+  TransportStatus status = ReaderCore::Create(participant.core(), participant.TopicName(TopicOf<T>::kSuffix),
+                                              MakeTypeSupport<T>(), qos, &core);
   if (!status.ok()) return status;
   reader->reset(new Reader(std::move(core)));
   return TransportStatus::Ok();
@@ -183,12 +182,8 @@ const std::string& Reader<T>::topic_name() const {
   return core_->topic_name();
 }
 
-template class Reader<TransitionBatch>;
-template class Reader<EpisodeReport>;
-template class Reader<Params>;
-template class Reader<Control>;
-template class Reader<ProcessHeartbeat>;
-template class Reader<OperatorCommand>;
-template class Reader<CommandReply>;
+#define RQF_INSTANTIATE_READER(type, topic, suffix, dds_name) template class Reader<type>;
+RQF_WIRE_TYPES(RQF_INSTANTIATE_READER)
+#undef RQF_INSTANTIATE_READER
 
 }  // namespace rqf::transport

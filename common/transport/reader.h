@@ -62,10 +62,8 @@ class Reader {
   std::unique_ptr<ReaderCore> core_;
 };
 
-extern template class Reader<TransitionBatch>;
-extern template class Reader<EpisodeReport>;
-extern template class Reader<Params>;
-extern template class Reader<Control>;
-extern template class Reader<ProcessHeartbeat>;
+#define RQF_EXTERN_READER(type, topic, suffix, dds_name) extern template class Reader<type>;
+RQF_WIRE_TYPES(RQF_EXTERN_READER)
+#undef RQF_EXTERN_READER
 
 }  // namespace rqf::transport

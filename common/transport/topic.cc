@@ -4,26 +4,6 @@
 
 namespace rqf::transport {
 
-std::string_view TopicSuffix(Topic topic) {
-  switch (topic) {
-    case Topic::kTransitions:
-      return "transitions";
-    case Topic::kEpisodes:
-      return "episodes";
-    case Topic::kParams:
-      return "params";
-    case Topic::kControl:
-      return "control";
-    case Topic::kStatus:
-      return "status";
-    case Topic::kCommand:
-      return "command";
-    case Topic::kCommandReply:
-      return "command_reply";
-  }
-  return "unknown";
-}
-
 TransportStatus TopicQos::Validate() const {
   if (history == History::kKeepLast && depth < 1) {
     return TransportStatus::InvalidArgument("TopicQos: KEEP_LAST needs depth >= 1, got " +

@@ -6,58 +6,9 @@
 #include <string_view>
 
 #include "common/transport/transport_status.h"
-
-// The wire types, generated from idl/*.idl (include "idl/params.h" etc. to build a sample).
-namespace rqf {
-class TransitionBatch;
-class EpisodeReport;
-class Params;
-class Control;
-class ProcessHeartbeat;
-class OperatorCommand;
-class CommandReply;
-}  // namespace rqf
+#include "common/transport/wire_types.h"
 
 namespace rqf::transport {
-
-// The topics of an rqf run. Each carries exactly one wire type; the topic's DDS name is the
-// participant's prefix followed by TopicSuffix(topic), e.g. "rqf/params".
-enum class Topic { kTransitions, kEpisodes, kParams, kControl, kStatus, kCommand, kCommandReply };
-
-// "transitions", "episodes", "params", "control", "status", "command", "command_reply".
-std::string_view TopicSuffix(Topic topic);
-
-// Which topic a wire type travels on.
-template <typename T>
-struct TopicOf;
-template <>
-struct TopicOf<TransitionBatch> {
-  static constexpr Topic kTopic = Topic::kTransitions;
-};
-template <>
-struct TopicOf<EpisodeReport> {
-  static constexpr Topic kTopic = Topic::kEpisodes;
-};
-template <>
-struct TopicOf<Params> {
-  static constexpr Topic kTopic = Topic::kParams;
-};
-template <>
-struct TopicOf<Control> {
-  static constexpr Topic kTopic = Topic::kControl;
-};
-template <>
-struct TopicOf<ProcessHeartbeat> {
-  static constexpr Topic kTopic = Topic::kStatus;
-};
-template <>
-struct TopicOf<OperatorCommand> {
-  static constexpr Topic kTopic = Topic::kCommand;
-};
-template <>
-struct TopicOf<CommandReply> {
-  static constexpr Topic kTopic = Topic::kCommandReply;
-};
 
 enum class Reliability { kBestEffort, kReliable };
 enum class Durability {

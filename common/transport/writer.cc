@@ -114,9 +114,8 @@ template <typename T>
 TransportStatus Writer<T>::Create(const Participant& participant, const TopicQos& qos,
                                   std::unique_ptr<Writer>* writer) {
   std::unique_ptr<WriterCore> core;
-  TransportStatus status =
-      WriterCore::Create(participant.core(), participant.TopicName(TopicSuffix(TopicOf<T>::kTopic)),
-                         MakeTypeSupport<T>(), qos, &core);
+  TransportStatus status = WriterCore::Create(participant.core(), participant.TopicName(TopicOf<T>::kSuffix),
+                                              MakeTypeSupport<T>(), qos, &core);
   if (!status.ok()) return status;
   writer->reset(new Writer(std::move(core)));
   return TransportStatus::Ok();
@@ -150,12 +149,8 @@ const std::string& Writer<T>::topic_name() const {
   return core_->topic_name();
 }
 
-template class Writer<TransitionBatch>;
-template class Writer<EpisodeReport>;
-template class Writer<Params>;
-template class Writer<Control>;
-template class Writer<ProcessHeartbeat>;
-template class Writer<OperatorCommand>;
-template class Writer<CommandReply>;
+#define RQF_INSTANTIATE_WRITER(type, topic, suffix, dds_name) template class Writer<type>;
+RQF_WIRE_TYPES(RQF_INSTANTIATE_WRITER)
+#undef RQF_INSTANTIATE_WRITER
 
 }  // namespace rqf::transport

@@ -13,7 +13,7 @@ namespace rqf::transport {
 class WriterCore;  // untyped, in writer.cc
 
 // Publishes samples of one wire type T on its topic (TopicOf<T>), e.g. Writer<Params> on
-// "<prefix>params". T is one of TransitionBatch, EpisodeReport, Params, Control, Status.
+// "<prefix>params". T is one of the wire types of wire_types.h.
 //
 // Delivery contract (for the default QoS of the topic):
 //   - RELIABLE KEEP_ALL (transitions, episodes): every sample written while a reader is matched
@@ -69,10 +69,8 @@ class Writer {
   std::unique_ptr<WriterCore> core_;
 };
 
-extern template class Writer<TransitionBatch>;
-extern template class Writer<EpisodeReport>;
-extern template class Writer<Params>;
-extern template class Writer<Control>;
-extern template class Writer<ProcessHeartbeat>;
+#define RQF_EXTERN_WRITER(type, topic, suffix, dds_name) extern template class Writer<type>;
+RQF_WIRE_TYPES(RQF_EXTERN_WRITER)
+#undef RQF_EXTERN_WRITER
 
 }  // namespace rqf::transport

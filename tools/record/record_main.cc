@@ -73,6 +73,15 @@ namespace {
 using Clock = std::chrono::steady_clock;
 using std::chrono::milliseconds;
 
+// A recorded topic in the recording's header: its DDS name and type, from the wire table.
+template <typename T>
+void AddRecordedTopic(const rqf::transport::Participant& participant,
+                      rqf::recording::RecordingHeader* header) {
+  rqf::recording::TopicInfo* topic = header->add_topics();
+  topic->set_topic_name(participant.TopicName(rqf::transport::TopicOf<T>::kSuffix));
+  topic->set_type_name(std::string(rqf::transport::TopicOf<T>::kDdsTypeName));
+}
+
 struct Flags {
   rqf::ConfigFlags config;
   rqf::transport::ParticipantOptions dds;
@@ -214,15 +223,10 @@ class Recorder {
     header.set_run_id(run_id);
     *header.mutable_config() = config_;
     header.set_config_hash(config_hash_);
-    const std::pair<const char*, const char*> topics[] = {{"transitions", "rqf::TransitionBatch"},
-                                                          {"episodes", "rqf::EpisodeReport"},
-                                                          {"control", "rqf::Control"},
-                                                          {"command", "rqf::OperatorCommand"}};
-    for (const auto& [suffix, type] : topics) {
-      rqf::recording::TopicInfo* topic = header.add_topics();
-      topic->set_topic_name(participant_->TopicName(suffix));
-      topic->set_type_name(type);
-    }
+    AddRecordedTopic<rqf::TransitionBatch>(*participant_, &header);
+    AddRecordedTopic<rqf::EpisodeReport>(*participant_, &header);
+    AddRecordedTopic<rqf::Control>(*participant_, &header);
+    AddRecordedTopic<rqf::OperatorCommand>(*participant_, &header);
     started_ = Clock::now();
     header.set_start_unix_ns(std::chrono::duration_cast<std::chrono::nanoseconds>(
                                  std::chrono::system_clock::now().time_since_epoch())

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include "common/transport/dds_type_support.h"
 #include "common/transport/participant.h"
 #include "common/transport/writer.h"
 #include "tests/common/transport/transport_test_support.h"
@@ -17,6 +18,20 @@ TEST(TopicTest, EachWireTypeHasItsOwnTopic) {
   EXPECT_EQ(TopicSuffix(TopicOf<Params>::kTopic), "params");
   EXPECT_EQ(TopicSuffix(TopicOf<Control>::kTopic), "control");
   EXPECT_EQ(TopicSuffix(TopicOf<ProcessHeartbeat>::kTopic), "status");
+  EXPECT_EQ(TopicSuffix(TopicOf<OperatorCommand>::kTopic), "command");
+  EXPECT_EQ(TopicOf<CommandReply>::kSuffix, "command_reply");
+}
+
+// The wire table's DDS type names are the ones the generated type support registers: what a recording's
+// header and another DDS implementation see.
+TEST(TopicTest, TheWireTablesDdsTypeNamesAreTheTypeSupportsNames) {
+  int rows = 0;
+#define RQF_EXPECT_DDS_TYPE_NAME(type, topic, suffix, dds_name)          \
+  EXPECT_EQ(MakeTypeSupport<type>().get_type_name(), dds_name) << #type; \
+  ++rows;
+  RQF_WIRE_TYPES(RQF_EXPECT_DDS_TYPE_NAME)
+#undef RQF_EXPECT_DDS_TYPE_NAME
+  EXPECT_EQ(rows, 7);
 }
 
 TEST(TopicTest, DefaultQosIsTheDesignedContract) {
