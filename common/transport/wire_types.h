@@ -11,7 +11,7 @@
 
 #include <string_view>
 
-//              C++ type          topic          topic suffix     DDS type name
+// X(C++ type, topic, topic suffix, DDS type name)
 #define RQF_WIRE_TYPES(X)                                                 \
   X(TransitionBatch, kTransitions, "transitions", "rqf::TransitionBatch") \
   X(EpisodeReport, kEpisodes, "episodes", "rqf::EpisodeReport")           \
