@@ -13,8 +13,8 @@
 
 #include <atomic>
 #include <chrono>
-#include <cstdio>
 #include <filesystem>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -71,39 +71,44 @@ struct Flags {
 // short one.
 bool final_line_printed = false;
 
+// {"reason": count, ...}
+std::string JsonCounts(const std::map<std::string, int64_t>& counts) {
+  rqf::JsonLine object;
+  for (const auto& [reason, count] : counts) object.Add(reason, count);
+  return object.str();
+}
+
 void PrintFinalLine(const rqf::LearnerProcessSummary& s, uint64_t weights_hash) {
   final_line_printed = true;
-  std::string rejected = "{";
-  for (const auto& [reason, count] : s.stats.rejected_by_reason) {
-    if (rejected.size() > 1) rejected += ',';
-    rejected += "\"" + rqf::JsonEscape(reason) + "\":" + std::to_string(count);
-  }
-  rejected += "}";
-  std::string episodes_rejected = "{";
-  for (const auto& [reason, count] : s.stats.episodes_rejected) {
-    if (episodes_rejected.size() > 1) episodes_rejected += ',';
-    episodes_rejected += "\"" + rqf::JsonEscape(reason) + "\":" + std::to_string(count);
-  }
-  episodes_rejected += "}";
-  std::printf(
-      "{\"event\":\"final\",\"done\":%s,\"stopped_by_request\":%s,\"disk_full\":%s,\"updates\":%lld,\"env_steps\":%lld,"
-      "\"replay_size\":%lld,\"global_episodes\":%lld,\"weights_version\":%llu,\"weights_published\":%lld,"
-      "\"eval_rounds_done\":%lld,\"final_tests_done\":%lld,\"eval_rounds_missed\":%lld,"
-      "\"eval_rounds_reissued\":%lld,\"weights_republished\":%lld,\"batches_received\":%lld,"
-      "\"episodes_received\":%lld,\"episodes_rejected_total\":%lld,\"rejected_total\":%lld,"
-      "\"rejected_by_reason\":%s,\"episodes_rejected\":%s,\"heartbeats_received\":%lld,"
-      "\"weights_ack_timeouts\":%lld,\"env_steps_lost\":%lld,\"first_batch_s\":%.3f,\"streaming_s\":%.3f,\"weights_hash\":\"%016llx\"}\n",
-      s.stats.done ? "true" : "false", s.stopped_by_request ? "true" : "false", s.disk_full ? "true" : "false",
-      (long long)s.stats.updates,
-      (long long)s.stats.env_steps, (long long)s.stats.replay_size, (long long)s.stats.global_episodes,
-      (unsigned long long)s.stats.weights_version, (long long)s.stats.weights_published,
-      (long long)s.stats.eval_rounds_done, (long long)s.stats.final_tests_done,
-      (long long)s.stats.eval_rounds_missed, (long long)s.stats.eval_rounds_reissued,
-      (long long)s.stats.weights_republished, (long long)s.batches_received,
-      (long long)s.episodes_received, (long long)s.episodes_rejected, (long long)s.stats.rejected_total,
-      rejected.c_str(), episodes_rejected.c_str(), (long long)s.heartbeats_received,
-      (long long)s.weights_ack_timeouts, (long long)s.stats.env_steps_lost, s.first_batch_s, s.streaming_s, (unsigned long long)weights_hash);
-  std::fflush(stdout);
+  rqf::JsonLine line;
+  line.Add("event", "final")
+      .Add("done", s.stats.done)
+      .Add("stopped_by_request", s.stopped_by_request)
+      .Add("disk_full", s.disk_full)
+      .Add("updates", s.stats.updates)
+      .Add("env_steps", s.stats.env_steps)
+      .Add("replay_size", s.stats.replay_size)
+      .Add("global_episodes", s.stats.global_episodes)
+      .Add("weights_version", s.stats.weights_version)
+      .Add("weights_published", s.stats.weights_published)
+      .Add("eval_rounds_done", s.stats.eval_rounds_done)
+      .Add("final_tests_done", s.stats.final_tests_done)
+      .Add("eval_rounds_missed", s.stats.eval_rounds_missed)
+      .Add("eval_rounds_reissued", s.stats.eval_rounds_reissued)
+      .Add("weights_republished", s.stats.weights_republished)
+      .Add("batches_received", s.batches_received)
+      .Add("episodes_received", s.episodes_received)
+      .Add("episodes_rejected_total", s.episodes_rejected)
+      .Add("rejected_total", s.stats.rejected_total)
+      .Raw("rejected_by_reason", JsonCounts(s.stats.rejected_by_reason))
+      .Raw("episodes_rejected", JsonCounts(s.stats.episodes_rejected))
+      .Add("heartbeats_received", s.heartbeats_received)
+      .Add("weights_ack_timeouts", s.weights_ack_timeouts)
+      .Add("env_steps_lost", s.stats.env_steps_lost)
+      .Add("first_batch_s", s.first_batch_s)
+      .Add("streaming_s", s.streaming_s)
+      .Add("weights_hash", fmt::format("{:016x}", weights_hash));
+  line.Print();
 }
 
 // Everything after the command line; returns the status main turns into the exit code.
@@ -225,13 +230,15 @@ rqf::Status RunLearner(const Flags& flags, const CLI::App& app) {
   rqf::transport::ParticipantOptions endpoint = dds;
   endpoint.profile = process->participant().profile();
   RQF_RETURN_IF_ERROR(rqf::WriteRunEndpoint(run_dir, endpoint));
-  std::printf(
-      "{\"event\":\"ready\",\"run_id\":\"%s\",\"config_hash\":\"%s\",\"domain_id\":%d,\"topic_prefix\":\"%"
-      "s\","
-      "\"run_dir\":\"%s\",\"pid\":%d}\n",
-      rqf::JsonEscape(run_id).c_str(), rqf::ConfigHashHex(engine->config_hash()).c_str(), dds.domain_id,
-      rqf::JsonEscape(dds.topic_prefix).c_str(), rqf::JsonEscape(run_dir.string()).c_str(), int(getpid()));
-  std::fflush(stdout);
+  rqf::JsonLine ready;
+  ready.Add("event", "ready")
+      .Add("run_id", run_id)
+      .Add("config_hash", rqf::ConfigHashHex(engine->config_hash()))
+      .Add("domain_id", dds.domain_id)
+      .Add("topic_prefix", dds.topic_prefix)
+      .Add("run_dir", run_dir.string())
+      .Add("pid", int(getpid()));
+  ready.Print();
 
   // The signal flag is forwarded to the process by a watcher thread (a handler may only set a flag).
   const rqf::StopSignalWatcher watcher([&](int signal) {

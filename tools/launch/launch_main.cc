@@ -97,9 +97,12 @@ rqf::Status RunLaunch(const Flags& flags, const CLI::App& app, rqf::LaunchSummar
       // Starting actors for a run that is over would only rewrite its final checkpoint.
       spdlog::info("rqf-launch: the run in {} is complete ({}): nothing to resume", flags.run_dir,
                    (std::filesystem::path(flags.run_dir) / rqf::kRunCompleteFileName).string());
-      std::printf("{\"event\":\"final\",\"run_dir\":\"%s\",\"completed\":true,\"already_complete\":true}\n",
-                  rqf::JsonEscape(flags.run_dir).c_str());
-      std::fflush(stdout);
+      rqf::JsonLine line;
+      line.Add("event", "final")
+          .Add("run_dir", flags.run_dir)
+          .Add("completed", true)
+          .Add("already_complete", true);
+      line.Print();
       return rqf::Status::Ok();
     }
     config_flags.config_path = (std::filesystem::path(flags.run_dir) / rqf::kResolvedConfigFileName).string();

@@ -194,15 +194,21 @@ class Recorder {
   void PrintFinalLine() const {
     const double seconds = std::chrono::duration<double>(Clock::now() - started_).count();
     const uint64_t bytes = writer_ ? writer_->bytes() : 0;
-    std::printf(
-        "{\"event\":\"final\",\"closed\":%s,\"records\":%lld,\"transition_batches\":%lld,\"env_steps\":%lld,"
-        "\"episodes\":%lld,\"controls\":%lld,\"commands\":%lld,\"missed_batches\":%lld,\"missed_env_steps\":%lld,"
-        "\"bytes\":%llu,\"seconds\":%.3f,\"path\":\"%s\"}\n",
-        writer_ && writer_->closed() ? "true" : "false", (long long)counts_.records(),
-        (long long)counts_.transitions, (long long)counts_.env_steps, (long long)counts_.episodes,
-        (long long)counts_.controls, (long long)counts_.commands, (long long)gaps_.missed_batches(),
-        (long long)gaps_.missed_env_steps(), (unsigned long long)bytes, seconds, rqf::JsonEscape(flags_.out).c_str());
-    std::fflush(stdout);
+    rqf::JsonLine line;
+    line.Add("event", "final")
+        .Add("closed", writer_ && writer_->closed())
+        .Add("records", counts_.records())
+        .Add("transition_batches", counts_.transitions)
+        .Add("env_steps", counts_.env_steps)
+        .Add("episodes", counts_.episodes)
+        .Add("controls", counts_.controls)
+        .Add("commands", counts_.commands)
+        .Add("missed_batches", gaps_.missed_batches())
+        .Add("missed_env_steps", gaps_.missed_env_steps())
+        .Add("bytes", bytes)
+        .Add("seconds", seconds)
+        .Add("path", flags_.out);
+    line.Print();
     if (gaps_.missed_batches() > 0) {
       // The stream's own sequence numbers say what never reached the recorder: the recording is not the whole run.
       spdlog::warn("rqf-record: the recording lacks transition batches the actors sent: {}", gaps_.Describe());
@@ -340,10 +346,13 @@ rqf::Status RunRecord(const Flags& flags, const CLI::App& app) {
 
   Recorder recorder(flags, std::move(config), dds);
   RQF_RETURN_IF_ERROR(recorder.Subscribe());
-  std::printf("{\"event\":\"ready\",\"domain_id\":%d,\"topic_prefix\":\"%s\",\"out\":\"%s\",\"pid\":%d}\n",
-              dds.domain_id, rqf::JsonEscape(dds.topic_prefix).c_str(), rqf::JsonEscape(flags.out).c_str(),
-              int(getpid()));
-  std::fflush(stdout);
+  rqf::JsonLine ready;
+  ready.Add("event", "ready")
+      .Add("domain_id", dds.domain_id)
+      .Add("topic_prefix", dds.topic_prefix)
+      .Add("out", flags.out)
+      .Add("pid", int(getpid()));
+  ready.Print();
   const rqf::Status status = recorder.Run();
   recorder.PrintFinalLine();
   return status;

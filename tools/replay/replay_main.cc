@@ -86,13 +86,11 @@ struct Flags {
   std::string log_level = "info";
 };
 
+// {"key": count, ...}
 std::string JsonMap(const std::map<std::string, int64_t>& counts) {
-  std::string out = "{";
-  for (const auto& [key, count] : counts) {
-    if (out.size() > 1) out += ',';
-    out += "\"" + key + "\":" + std::to_string(count);
-  }
-  return out + "}";
+  rqf::JsonLine object;
+  for (const auto& [key, count] : counts) object.Add(key, count);
+  return object.str();
 }
 
 rqf::Status ReplayOffline(const Flags& flags, rqf::RecordingReader* reader) {
@@ -119,20 +117,25 @@ rqf::Status ReplayOffline(const Flags& flags, rqf::RecordingReader* reader) {
     spdlog::warn("rqf-replay: the recording ends in an incomplete frame at byte {} (left out)",
                  reader->tail_offset());
   if (!flags.run_dir.empty()) RQF_RETURN_IF_ERROR(engine->FlushMetrics());
-  std::printf(
-      "{\"event\":\"final\",\"mode\":\"offline\",\"records\":%lld,\"batches\":%lld,\"batches_rejected\":%lld,"
-      "\"rejected_by_reason\":%s,\"episodes\":%lld,\"episodes_rejected\":%lld,\"updates\":%lld,"
-      "\"weights_taken\":%lld,\"commands\":%lld,\"commands_applied\":%lld,\"closed_cleanly\":%s,"
-      "\"truncated_tail\":%s,\"seconds\":%.3f,"
-      "\"weights_hash\":\"%s\",\"blas_kernel\":\"%s\"}\n",
-      (long long)result.records, (long long)result.batches, (long long)result.batches_rejected,
-      JsonMap(result.rejected_by_reason).c_str(), (long long)result.episodes,
-      (long long)result.episodes_rejected, (long long)engine->Stats().updates,
-      (long long)result.weights_taken, (long long)result.commands, (long long)result.commands_applied,
-      result.closed_cleanly ? "true" : "false",
-      result.truncated_tail ? "true" : "false", elapsed, rqf::ConfigHashHex(result.weights_hash).c_str(),
-      rqf::BlasKernelName().c_str());
-  std::fflush(stdout);
+  rqf::JsonLine line;
+  line.Add("event", "final")
+      .Add("mode", "offline")
+      .Add("records", result.records)
+      .Add("batches", result.batches)
+      .Add("batches_rejected", result.batches_rejected)
+      .Raw("rejected_by_reason", JsonMap(result.rejected_by_reason))
+      .Add("episodes", result.episodes)
+      .Add("episodes_rejected", result.episodes_rejected)
+      .Add("updates", engine->Stats().updates)
+      .Add("weights_taken", result.weights_taken)
+      .Add("commands", result.commands)
+      .Add("commands_applied", result.commands_applied)
+      .Add("closed_cleanly", result.closed_cleanly)
+      .Add("truncated_tail", result.truncated_tail)
+      .Add("seconds", elapsed)
+      .Add("weights_hash", rqf::ConfigHashHex(result.weights_hash))
+      .Add("blas_kernel", rqf::BlasKernelName());
+  line.Print();
   return rqf::Status::Ok();
 }
 
@@ -354,15 +357,20 @@ rqf::Status ReplayDds(const Flags& flags, const CLI::App& app, rqf::RecordingRea
                                                " without its " + std::to_string(round.episodes()) + " episodes");
     }
   }
-  std::printf(
-      "{\"event\":\"final\",\"mode\":\"dds\",\"records\":%lld,\"batches_published\":%lld,"
-      "\"episodes_published\":%lld,\"commands_published\":%lld,\"controls_skipped\":%lld,\"closed_cleanly\":%s,"
-      "\"truncated_tail\":%s,\"learner_done\":%s,"
-      "\"run_id\":\"%s\",\"seconds\":%.3f}\n",
-      (long long)records, (long long)batches, (long long)reports, (long long)commands_published,
-      (long long)controls_skipped,
-      reader->closed_cleanly() ? "true" : "false", reader->truncated_tail() ? "true" : "false",
-      learner_done.c_str(), target_run.c_str(), elapsed);
+  rqf::JsonLine line;
+  line.Add("event", "final")
+      .Add("mode", "dds")
+      .Add("records", records)
+      .Add("batches_published", batches)
+      .Add("episodes_published", reports)
+      .Add("commands_published", commands_published)
+      .Add("controls_skipped", controls_skipped)
+      .Add("closed_cleanly", reader->closed_cleanly())
+      .Add("truncated_tail", reader->truncated_tail())
+      .Raw("learner_done", learner_done)
+      .Add("run_id", target_run)
+      .Add("seconds", elapsed);
+  line.Print();
   std::fflush(stdout);
   return rqf::Status::Ok();
 }
