@@ -1,5 +1,7 @@
 #include "common/transport/dds_core.h"
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <limits>
 #include <string>
@@ -151,7 +153,10 @@ void ParticipantCore::ReleaseTopic(const std::string& name) {
 }
 
 ParticipantCore::~ParticipantCore() {
-  if (participant == nullptr) return;
+  if (participant == nullptr) {
+    if (participant_id_lock >= 0) ::close(participant_id_lock);
+    return;
+  }
   // Endpoints are gone (each held a reference to this core), so what is left is the topics, the
   // publisher and the subscriber: delete them, then the participant.
   TransportStatus status =
@@ -160,6 +165,7 @@ ParticipantCore::~ParticipantCore() {
   status = FromReturnCode(dds::DomainParticipantFactory::get_instance()->delete_participant(participant),
                           "delete participant");
   if (!status.ok()) spdlog::warn("transport: {}", status.ToString());
+  if (participant_id_lock >= 0) ::close(participant_id_lock);
 }
 
 }  // namespace rqf::transport

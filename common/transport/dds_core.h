@@ -59,6 +59,9 @@ struct ParticipantCore {
   dds::DomainParticipant* participant = nullptr;
   dds::Publisher* publisher = nullptr;
   dds::Subscriber* subscriber = nullptr;
+  // The lock that reserves the participant id on this host (participant.cc, ReserveParticipantId); -1 if
+  // none. Released (closed) after the participant is deleted.
+  int participant_id_lock = -1;
 
  private:
   struct TopicEntry {

@@ -1,7 +1,10 @@
 #include "common/transport/participant.h"
 
+#include <fcntl.h>
 #include <netinet/in.h>
+#include <sys/file.h>
 #include <sys/socket.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <array>
@@ -220,19 +223,47 @@ bool UdpPortFree(int port) {
   return free;
 }
 
-// The participant id to ask for: the lowest whose unicast ports no live process holds AND whose
-// shared-memory port no process (live or dead) has left in /dev/shm. Fast DDS's own choice is the lowest id
-// with free UDP ports, which is the id of a process that was just killed: a restarted process then takes
-// over the dead one's shared-memory ports, and Fast DDS 2.9 delivers nothing through them to the peers that
-// still hold the old ones, for tens of seconds (seen with a learner killed and resumed). -1 (Fast DDS
-// decides) if every id is taken.
-int32_t FreshParticipantId(int domain) {
+// A lock that a live process holds on participant id `id` of `domain` on this host: an flock on
+// /dev/shm/rqf_participant_d<domain>_p<id>.lock (or under /tmp). The fd, or -1 if another process holds it or
+// the file cannot be opened.
+int LockParticipantId(int domain, int id) {
+  const std::filesystem::path dir = std::filesystem::is_directory("/dev/shm") ? "/dev/shm" : "/tmp";
+  const std::string path =
+      (dir / ("rqf_participant_d" + std::to_string(domain) + "_p" + std::to_string(id) + ".lock")).string();
+  const int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0666);
+  if (fd < 0) return -1;
+  (void)::fchmod(fd, 0666);  // another user's processes lock it too (the umask may have narrowed it)
+  if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+    ::close(fd);
+    return -1;
+  }
+  return fd;
+}
+
+// The participant id to ask for, with the lock that reserves it (*lock; -1 if none): the lowest id that no
+// live process on this host has reserved, whose unicast ports no live process holds, and whose shared-memory
+// port no process (live or dead) has left in /dev/shm. Fast DDS's own choice is the lowest id with free UDP
+// ports, which is the id of a process that was just killed: a restarted process then takes over the dead
+// one's shared-memory ports, and Fast DDS 2.9 delivers nothing through them to the peers that still hold the
+// old ones, for tens of seconds (seen with a learner killed and resumed). The reservation is for TCP: its
+// transport binds no port per participant, so every TCP participant found every id free and took id 0; two
+// clients of one host with one id have the same locators (logical ports), and one of them heard nothing (seen
+// as a secure actor that never joined, its new participant neither). It also closes the race between two
+// processes that check the same free id at once. -1 (Fast DDS decides) if every id is taken.
+int32_t FreshParticipantId(int domain, int* lock) {
   constexpr int kMaxParticipantId = 119;  // higher ids' ports leave the domain's port range
+  *lock = -1;
   for (int id = 0; id <= kMaxParticipantId; ++id) {
     const std::string shm_port = "/dev/shm/fastrtps_port" + std::to_string(UserUnicastPort(domain, id));
     std::error_code error;
     if (std::filesystem::exists(shm_port, error)) continue;
-    if (!UdpPortFree(MetatrafficUnicastPort(domain, id)) || !UdpPortFree(UserUnicastPort(domain, id))) continue;
+    const int fd = LockParticipantId(domain, id);
+    if (fd < 0) continue;
+    if (!UdpPortFree(MetatrafficUnicastPort(domain, id)) || !UdpPortFree(UserUnicastPort(domain, id))) {
+      ::close(fd);
+      continue;
+    }
+    *lock = fd;
     return id;
   }
   return -1;
@@ -289,7 +320,10 @@ TransportStatus Participant::Create(const ParticipantOptions& unresolved, std::u
     if (!status.ok()) return status;
   }
   qos.name(options.name);
-  if (qos.wire_protocol().participant_id < 0) qos.wire_protocol().participant_id = FreshParticipantId(options.domain_id);
+  int participant_id_lock = -1;
+  if (qos.wire_protocol().participant_id < 0) {
+    qos.wire_protocol().participant_id = FreshParticipantId(options.domain_id, &participant_id_lock);
+  }
   if (!options.discovery_server.empty()) {
     auto& discovery = qos.wire_protocol().builtin.discovery_config;
     discovery.m_DiscoveryServers.clear();
@@ -299,6 +333,7 @@ TransportStatus Participant::Create(const ParticipantOptions& unresolved, std::u
   }
 
   auto core = std::make_shared<ParticipantCore>();
+  core->participant_id_lock = participant_id_lock;
   core->domain_id = options.domain_id;
   core->topic_prefix = options.topic_prefix;
   core->profile = options.profile;
@@ -315,8 +350,9 @@ TransportStatus Participant::Create(const ParticipantOptions& unresolved, std::u
     return TransportStatus::Internal("create publisher/subscriber of participant '" + options.name +
                                      "' failed");
   }
-  spdlog::debug("transport: participant '{}' in domain {} with profile '{}', topics {}*", options.name,
-                options.domain_id, options.profile, options.topic_prefix);
+  spdlog::debug("transport: participant '{}' (id {}) in domain {} with profile '{}', topics {}*",
+                options.name, qos.wire_protocol().participant_id, options.domain_id, options.profile,
+                options.topic_prefix);
   out->reset(new Participant(std::move(core)));
   return TransportStatus::Ok();
 }

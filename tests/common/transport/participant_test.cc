@@ -1,11 +1,13 @@
 #include "common/transport/participant.h"
 
+#include <cstdio>
 #include <cstdlib>
 #include <memory>
 
 #include <gtest/gtest.h>
 #include <CLI/CLI.hpp>
 
+#include "common/transport/dds_core.h"
 #include "common/transport/participant_flags.h"
 #include "common/transport/reader.h"
 #include "common/transport/writer.h"
@@ -105,6 +107,45 @@ TEST(ParticipantTest, XmlFileWithoutTheExpectedProfileNameIsReported) {
   std::remove(path.c_str());
   EXPECT_EQ(status.code(), TransportCode::kNotFound);
   EXPECT_NE(status.message().find("rqf.rqf_wrong_name_"), std::string::npos) << status.ToString();
+}
+
+// Fast DDS's TCP transport binds no port per participant, so the free-port check found every id free and
+// every TCP participant of a host took id 0: two clients with one id have the same locators (logical ports),
+// and one of them heard nothing (a secure TCP actor that never joined). In one process Fast DDS refused the
+// second; across processes both ran. Each participant now reserves its id on the host.
+TEST(ParticipantTest, TwoTcpClientsOfOneHostGetDifferentParticipantIds) {
+  const std::string stem = "rqf_tcp_client_" + std::to_string(getpid());
+  const std::string path = ::testing::TempDir() + "/" + stem + ".xml";
+  {
+    FILE* file = std::fopen(path.c_str(), "w");
+    ASSERT_NE(file, nullptr);
+    std::fprintf(
+        file,
+        "<?xml version=\"1.0\"?><dds xmlns=\"http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles\">"
+        "<profiles><transport_descriptors><transport_descriptor><transport_id>tcp</transport_id>"
+        "<type>TCPv4</type></transport_descriptor></transport_descriptors>"
+        "<participant profile_name=\"rqf.%s\"><rtps><useBuiltinTransports>false</useBuiltinTransports>"
+        "<userTransports><transport_id>tcp</transport_id></userTransports></rtps></participant>"
+        "</profiles></dds>",
+        stem.c_str());
+    std::fclose(file);
+  }
+  ParticipantOptions options = TestParticipantOptions("tcp_ids");
+  options.profile = path;
+  std::unique_ptr<Participant> first, second;
+  ASSERT_TRUE(Participant::Create(options, &first).ok());
+  ASSERT_TRUE(Participant::Create(options, &second).ok());
+  const int32_t first_id = first->core()->participant->get_qos().wire_protocol().participant_id;
+  const int32_t second_id = second->core()->participant->get_qos().wire_protocol().participant_id;
+  EXPECT_GE(first_id, 0);
+  EXPECT_GE(second_id, 0);
+  EXPECT_NE(first_id, second_id);
+  // A released id is free again: the next participant may take it.
+  first.reset();
+  std::unique_ptr<Participant> third;
+  ASSERT_TRUE(Participant::Create(options, &third).ok());
+  std::remove(path.c_str());
+  EXPECT_NE(third->core()->participant->get_qos().wire_protocol().participant_id, second_id);
 }
 
 TEST(ParticipantTest, MultihostProfileCreatesADiscoveryServerClient) {
