@@ -121,11 +121,11 @@ void SecurityTest::RunEnrolledActorsAndIntruders(const std::string& transport, c
   // The start gets a second try -- new identities, a new learner on another domain, topic prefix and TCP port
   // -- when the operator's participant and the learner's never match (no reply within rqf-ctl's timeout): on
   // CI (2026-12-25) the first secure participants of both transports once never completed Fast DDS 2.9's
-  // handshake ("No key material yet" at the learner for minutes), and here it happened once in three TCP runs
-  // (cause in Fast DDS not pinned down). rqf-ctl now starts over with a new participant every
-  // --rejoin-after-s (5 s), which got such a stall through here; the second try stays for a stall it does not
-  // cure. The second try must go through, everything after it is checked as before, and the [ RETRY ] line
-  // says it happened. (Another learner on the same TCP port right after a killed one can leave an actor that
+  // handshake ("No key material yet" at the learner for minutes). Over TCP most such stalls here were two
+  // processes with the same participant id (the TCP transport binds no port, so every process took id 0; ids
+  // are now reserved on the host); rqf-ctl also starts over with a new participant every --rejoin-after-s (5 s).
+  // The second try stays for a stall neither cures. It must go through, everything after it is checked as
+  // before, and the [ RETRY ] line says it happened. (Another learner on the same TCP port right after a killed one can leave an actor that
   // never hears it, hence the new port.)
   std::unique_ptr<ChildProcess> learner;
   Clock::time_point start;
