@@ -125,8 +125,8 @@ void SecurityTest::RunEnrolledActorsAndIntruders(const std::string& transport, c
   // processes with the same participant id (the TCP transport binds no port, so every process took id 0; ids
   // are now reserved on the host); rqf-ctl also starts over with a new participant every --rejoin-after-s (5 s).
   // The second try stays for a stall neither cures. It must go through, everything after it is checked as
-  // before, and the [ RETRY ] line says it happened. (Another learner on the same TCP port right after a killed one can leave an actor that
-  // never hears it, hence the new port.)
+  // before, and the [ RETRY ] line says it happened. (A new TCP port for it: the killed learner's may still
+  // be held.)
   std::unique_ptr<ChildProcess> learner;
   Clock::time_point start;
   std::string pki, rogue, plain_profile;
