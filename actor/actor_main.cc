@@ -114,6 +114,9 @@ rqf::Status RunActor(const Flags& flags, const CLI::App& app) {
   using Clock = std::chrono::steady_clock;
   const auto rejoin = std::chrono::milliseconds(int64_t(flags.rejoin_after_s * 1000));
   const auto give_up_at = flags.wait_for_learner_s > 0 ? Clock::now() + options.wait_for_learner : Clock::time_point::max();
+  // The process given up on lives until its successor exists, so that the successor's participant does not
+  // take its participant id (and with it its locators) again.
+  std::unique_ptr<rqf::ActorProcess> given_up;
   for (int participants = 1;; ++participants) {
     if (rejoin.count() > 0) {
       const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(give_up_at - Clock::now());
@@ -121,6 +124,7 @@ rqf::Status RunActor(const Flags& flags, const CLI::App& app) {
     }
     RQF_ASSIGN_OR_RETURN(std::unique_ptr<rqf::ActorProcess> process,
                          rqf::ActorProcess::Create(config, dds, options));
+    given_up.reset();
     rqf::Status status;
     {
       const rqf::StopSignalWatcher watcher([&](int signal) {
@@ -146,6 +150,7 @@ rqf::Status RunActor(const Flags& flags, const CLI::App& app) {
     }
     spdlog::warn("{}: no learner heard within {:.1f} s; recreating the DDS participant (participant {})", name,
                  flags.rejoin_after_s, participants + 1);
+    given_up = std::move(process);
   }
 }
 

@@ -1201,7 +1201,7 @@ Status LearnerEngine::Restore(const std::filesystem::path& checkpoint_file) {
   weights_published_ = ckpt.counters().weights_published();
   global_episodes_ = ckpt.counters().global_episodes();
   std::vector<EvalRoundRequest> unfinished_rounds;
-  std::set<int64_t> unfinished_round_ids;
+  std::set<int64_t> unfinished_round_ids, unfinished_due_episodes;
   for (const learner::UnfinishedEvalRound& round : sidecar.unfinished_eval_rounds()) {
     EvalRoundRequest request;
     request.round_id = round.round_id();
@@ -1210,6 +1210,7 @@ Status LearnerEngine::Restore(const std::filesystem::path& checkpoint_file) {
     request.final_test = round.final_test();
     unfinished_rounds.push_back(request);
     unfinished_round_ids.insert(int64_t(round.round_id()));
+    if (!round.final_test()) unfinished_due_episodes.insert(round.global_episode());
   }
   eval_.Restore(ckpt.counters().eval_rounds_done(), ckpt.counters().final_tests_done(), global_episodes_,
                 sidecar.next_eval_round_id(), unfinished_rounds);
@@ -1244,7 +1245,8 @@ Status LearnerEngine::Restore(const std::filesystem::path& checkpoint_file) {
     // eval.csv's rows are keyed by round id: those of rounds requested after the checkpoint go, and those of
     // rounds unfinished at it (a row written after it).
     RQF_RETURN_IF_ERROR(metrics_->DropRowsAfter(global_episodes_, int64_t(eval_.next_round_id()) - 1,
-                                                ckpt.counters().updates(), unfinished_round_ids));
+                                                ckpt.counters().updates(), unfinished_round_ids,
+                                                unfinished_due_episodes));
   }
   AdvanceLocked();
   spdlog::info("learner: resumed from {}: {} updates, {} episodes, {} env steps, weights version {}{}",

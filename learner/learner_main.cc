@@ -7,7 +7,9 @@
 //
 // Standard output carries two machine-readable JSON lines for launchers and tests:
 //   {"event":"ready",...}  once the topics are up (run id, config hash, domain, topic prefix, run dir)
-//   {"event":"final",...}  at exit (counters, rejections by reason)
+//   {"event":"final",...}  at exit (counters, rejections by reason); a learner that fails on a full disk
+//                          before its run begins prints no ready line and a short final line (disk_full,
+//                          error)
 // Logs go to standard error and to <run dir>/learner.log.
 #include <unistd.h>
 

@@ -189,14 +189,21 @@ Status LearnerMetrics::AppendMissedEval(const MissedEvalRound& missed) {
 }
 
 Status LearnerMetrics::DropRowsAfter(int64_t global_episodes, int64_t last_eval_round, int64_t updates,
-                                     const std::set<int64_t>& unfinished_eval_rounds) {
+                                     const std::set<int64_t>& unfinished_eval_rounds,
+                                     const std::set<int64_t>& unfinished_due_episodes) {
   RQF_RETURN_IF_ERROR(train_.DropRowsAfter(global_episodes));
   // Rounds missed after the checkpoint fall due again.
   if (!eval_missed_ && std::filesystem::exists(run_dir_ / kEvalMissedFile)) {
     RQF_ASSIGN_OR_RETURN(CsvWriter file, CsvWriter::Open(run_dir_ / kEvalMissedFile, kEvalMissedColumns));
     eval_missed_.emplace(std::move(file));
   }
-  if (eval_missed_) RQF_RETURN_IF_ERROR(eval_missed_->DropRowsAfter(global_episodes));
+  // A periodic round falls due once per episode, so a row of an unfinished round's episode is that round's
+  // (one written after the checkpoint, or by an earlier resume from it).
+  if (eval_missed_) {
+    RQF_RETURN_IF_ERROR(eval_missed_->DropRows([&](int64_t episode) {
+      return episode > global_episodes || unfinished_due_episodes.count(episode) > 0;
+    }));
+  }
   // Commands taken after the checkpoint are forgotten with the state they changed.
   if (!events_ && std::filesystem::exists(run_dir_ / kEventsFile)) {
     RQF_ASSIGN_OR_RETURN(CsvWriter events, CsvWriter::Open(run_dir_ / kEventsFile, kEventColumns));

@@ -111,9 +111,12 @@ class LearnerMetrics {
   Status AppendEvent(const EventRow& row);
   Status Flush();
   // Drops rows after the given keys (see above).
-  // eval.csv keeps the rounds up to `last_eval_round` but those in `unfinished_eval_rounds`.
+  // eval.csv keeps the rounds up to `last_eval_round` but those in `unfinished_eval_rounds`; eval_missed.csv
+  // also drops the rows of rounds due at `unfinished_due_episodes` (periodic rounds unfinished at the
+  // checkpoint, which the resumed learner lists as missed itself).
   Status DropRowsAfter(int64_t global_episodes, int64_t last_eval_round, int64_t updates,
-                       const std::set<int64_t>& unfinished_eval_rounds = {});
+                       const std::set<int64_t>& unfinished_eval_rounds = {},
+                       const std::set<int64_t>& unfinished_due_episodes = {});
 
   void set_flush_interval(std::chrono::milliseconds interval) { flush_interval_ = interval; }
 

@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <array>
+#include <cerrno>
 #include <chrono>
 #include <cstdint>
 #include <cstdlib>
@@ -230,9 +231,19 @@ int LockParticipantId(int domain, int id) {
   const std::filesystem::path dir = std::filesystem::is_directory("/dev/shm") ? "/dev/shm" : "/tmp";
   const std::string path =
       (dir / ("rqf_participant_d" + std::to_string(domain) + "_p" + std::to_string(id) + ".lock")).string();
-  const int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0666);
+  // An existing file is opened without O_CREAT: with fs.protected_regular, O_CREAT on another user's file in
+  // a sticky directory fails even where its mode lets everyone open it.
+  int fd = ::open(path.c_str(), O_RDWR | O_CLOEXEC);
+  if (fd < 0 && errno == ENOENT) {
+    fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+    if (fd >= 0) {
+      (void)::fchmod(fd,
+                     0666);  // so that other users' processes can open it (the umask may have narrowed it)
+    } else if (errno == EEXIST) {
+      fd = ::open(path.c_str(), O_RDWR | O_CLOEXEC);  // created by another process meanwhile
+    }
+  }
   if (fd < 0) return -1;
-  (void)::fchmod(fd, 0666);  // another user's processes lock it too (the umask may have narrowed it)
   if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
     ::close(fd);
     return -1;
@@ -323,6 +334,13 @@ TransportStatus Participant::Create(const ParticipantOptions& unresolved, std::u
   int participant_id_lock = -1;
   if (qos.wire_protocol().participant_id < 0) {
     qos.wire_protocol().participant_id = FreshParticipantId(options.domain_id, &participant_id_lock);
+  } else {
+    // An id the profile sets: reserved as well, so that no fresh id takes it; another process may hold it.
+    participant_id_lock = LockParticipantId(options.domain_id, qos.wire_protocol().participant_id);
+    if (participant_id_lock < 0) {
+      spdlog::warn("transport: participant id {} of profile '{}' is already taken on this host in domain {}",
+                   qos.wire_protocol().participant_id, options.profile, options.domain_id);
+    }
   }
   if (!options.discovery_server.empty()) {
     auto& discovery = qos.wire_protocol().builtin.discovery_config;

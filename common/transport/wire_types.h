@@ -3,7 +3,7 @@
 // prefix ("rqf/" + "params"), and the DDS type name its type support registers (the IDL's module::struct).
 // Everything that enumerates wire types expands this table: Topic and TopicOf<T> here, TopicSuffix, the
 // transport's type support and its Reader<T>/Writer<T> instantiations, and rqf-record's recording header.
-// Each topic's QoS is DefaultQos (topic.h). wire_types_test checks the DDS type names against the type
+// Each topic's QoS is DefaultQos (topic.h). topic_test checks the DDS type names against the type
 // support.
 //
 // A new wire type: its IDL in idl/ (and idl/CMakeLists.txt), one row here, its DefaultQos case.

@@ -110,8 +110,9 @@ TEST(LearnerMetricsTest, EvalMissedAndEventsExistFromTheirFirstRowOnly) {
   std::filesystem::remove_all(dir);
 }
 
-// A learner resumed from a checkpoint at 10 episodes, eval round 2 (round 2 unfinished there) and 200 updates
-// drops what was written after it in every file, and appends after what it keeps.
+// A learner resumed from a checkpoint at 10 episodes, eval round 2 (round 2, due at 8, unfinished there) and
+// 200 updates drops what was written after it in every file, and the unfinished round's rows, and appends
+// after what it keeps.
 TEST(LearnerMetricsTest, AResumeCutsEveryFileBackToTheCheckpointsKeys) {
   const auto dir = TempDir("resume");
   {
@@ -129,7 +130,10 @@ TEST(LearnerMetricsTest, AResumeCutsEveryFileBackToTheCheckpointsKeys) {
       row.team_weights = {1.0};
       ASSERT_TRUE(metrics->AppendLearner(row).ok());
     }
-    ASSERT_TRUE(metrics->AppendMissedEval({8, 2, "before the checkpoint"}).ok());
+    ASSERT_TRUE(metrics->AppendMissedEval({4, 1, "before the checkpoint"}).ok());
+    // Round 2, due at 8 and unfinished at the checkpoint, replaced after it: the resumed learner lists it
+    // itself.
+    ASSERT_TRUE(metrics->AppendMissedEval({8, 2, "replaced after the checkpoint"}).ok());
     ASSERT_TRUE(metrics->AppendMissedEval({11, 3, "after it"}).ok());
     EventRow event;
     event.global_episode = 11;
@@ -141,7 +145,7 @@ TEST(LearnerMetricsTest, AResumeCutsEveryFileBackToTheCheckpointsKeys) {
   ASSERT_TRUE(resumed.ok());
   ASSERT_TRUE(resumed
                   ->DropRowsAfter(/*global_episodes=*/10, /*last_eval_round=*/2, /*updates=*/200,
-                                  /*unfinished_eval_rounds=*/{2})
+                                  /*unfinished_eval_rounds=*/{2}, /*unfinished_due_episodes=*/{8})
                   .ok());
   TrainEpisodeRow next;
   next.global_episode = 11;
@@ -158,7 +162,7 @@ TEST(LearnerMetricsTest, AResumeCutsEveryFileBackToTheCheckpointsKeys) {
   const std::vector<std::string> learner = Lines(dir / "learner.csv");
   ASSERT_EQ(learner.size(), 3u);
   EXPECT_EQ(learner[2].substr(0, 4), "200,");
-  EXPECT_EQ(Read(dir / "eval_missed.csv"), "global_episode,version,reason\n8,2,before the checkpoint\n");
+  EXPECT_EQ(Read(dir / "eval_missed.csv"), "global_episode,version,reason\n4,1,before the checkpoint\n");
   EXPECT_EQ(Lines(dir / "events.csv").size(), 1u) << "the command after the checkpoint is forgotten";
   std::filesystem::remove_all(dir);
 }

@@ -176,27 +176,39 @@ rqf::Status RunCtl(const Flags& flags, const CLI::App& app) {
   // --rejoin-after-s, rqf-ctl starts over with a new participant, until --timeout-s is spent.
   const auto rejoin =
       std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(flags.rejoin_after_s));
+  // The participant given up on lives until its successor exists, so that the successor does not take its
+  // participant id (and with it its locators) again.
+  std::unique_ptr<rqf::transport::Participant> given_up;
   for (int participants = 1;; ++participants) {
     RQF_RETURN_IF_ERROR(
         rqf::transport::ToStatus(rqf::transport::Participant::Create(dds, &participant), "joining DDS"));
-    if (run_id.empty()) {
-      RQF_ASSIGN_OR_RETURN(run_id, DiscoverRunId(*participant, deadline));
-      command.run_id(run_id);
-    }
-    RQF_RETURN_IF_ERROR(
-        rqf::transport::ToStatus(rqf::transport::Reader<rqf::CommandReply>::Create(*participant, &replies),
-                                 "creating the reply reader"));
-    RQF_RETURN_IF_ERROR(rqf::transport::ToStatus(
-        rqf::transport::Writer<rqf::OperatorCommand>::Create(*participant, &commands),
-        "creating the command writer"));
-    where = fmt::format("{} on DDS domain {} (profile {})", commands->topic_name(), dds.domain_id,
-                        participant->profile());
+    given_up.reset();
     const auto join_deadline = std::min(deadline, Clock::now() + rejoin);
     auto before_rejoin = [&] { return std::max(Clock::duration::zero(), join_deadline - Clock::now()); };
-    if (commands->WaitForMatchedReaders(1, before_rejoin()).ok() &&
-        replies->WaitForMatchedWriters(1, before_rejoin()).ok()) {
-      break;
+    bool matched = false;
+    if (run_id.empty()) {
+      if (rqf::StatusOr<std::string> discovered = DiscoverRunId(*participant, join_deadline);
+          discovered.ok()) {
+        run_id = *discovered;
+        command.run_id(run_id);
+      } else if (discovered.status().code() != rqf::StatusCode::kFailedPrecondition ||
+                 remaining() == Clock::duration::zero()) {
+        return discovered.status();  // a reader DDS refused, or no control state within --timeout-s
+      }
     }
+    if (!run_id.empty()) {
+      RQF_RETURN_IF_ERROR(
+          rqf::transport::ToStatus(rqf::transport::Reader<rqf::CommandReply>::Create(*participant, &replies),
+                                   "creating the reply reader"));
+      RQF_RETURN_IF_ERROR(rqf::transport::ToStatus(
+          rqf::transport::Writer<rqf::OperatorCommand>::Create(*participant, &commands),
+          "creating the command writer"));
+      where = fmt::format("{} on DDS domain {} (profile {})", commands->topic_name(), dds.domain_id,
+                          participant->profile());
+      matched = commands->WaitForMatchedReaders(1, before_rejoin()).ok() &&
+                replies->WaitForMatchedWriters(1, before_rejoin()).ok();
+    }
+    if (matched) break;
     if (remaining() == Clock::duration::zero()) {
       return rqf::Status(
           rqf::StatusCode::kFailedPrecondition,
@@ -204,11 +216,11 @@ rqf::Status RunCtl(const Flags& flags, const CLI::App& app) {
                       "under DDS-Security, is this the operator's identity?)",
                       where, flags.timeout_s, participants));
     }
-    spdlog::warn("rqf-ctl: no learner matched {} within {:g} s; a new DDS participant ({})", where,
-                 flags.rejoin_after_s, participants + 1);
+    spdlog::warn("rqf-ctl: no learner matched {} within {:g} s; a new DDS participant ({})",
+                 where.empty() ? "the control topic" : where, flags.rejoin_after_s, participants + 1);
     commands.reset();
     replies.reset();
-    participant.reset();
+    given_up = std::move(participant);
   }
   spdlog::info("rqf-ctl: sending {} ({}) to run '{}' on {}", flags.command.kind, command_id, run_id, where);
 

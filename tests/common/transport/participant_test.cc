@@ -145,7 +145,7 @@ TEST(ParticipantTest, TwoTcpClientsOfOneHostGetDifferentParticipantIds) {
   std::unique_ptr<Participant> third;
   ASSERT_TRUE(Participant::Create(options, &third).ok());
   std::remove(path.c_str());
-  EXPECT_NE(third->core()->participant->get_qos().wire_protocol().participant_id, second_id);
+  EXPECT_EQ(third->core()->participant->get_qos().wire_protocol().participant_id, first_id);
 }
 
 TEST(ParticipantTest, MultihostProfileCreatesADiscoveryServerClient) {
