@@ -9,23 +9,13 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/learner/temp_files.h"
+
 namespace rqf {
 namespace {
 
-std::filesystem::path TempDir(const std::string& name) {
-  const auto dir =
-      std::filesystem::temp_directory_path() / ("rqf_csv_" + name + "_" + std::to_string(::getpid()));
-  std::filesystem::remove_all(dir);
-  std::filesystem::create_directories(dir);
-  return dir;
-}
-
-std::string Read(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
+std::filesystem::path TempDir(const std::string& name) { return testing::TempDir("csv", name); }
+std::string Read(const std::filesystem::path& path) { return testing::ReadFile(path); }
 
 TEST(CsvWriterTest, WritesTheHeaderOnceAndAppendsRows) {
   const auto dir = TempDir("header");

@@ -13,30 +13,14 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/learner/temp_files.h"
+
 namespace rqf {
 namespace {
 
-std::filesystem::path TempDir(const std::string& name) {
-  const auto dir =
-      std::filesystem::temp_directory_path() / ("rqf_metrics_" + name + "_" + std::to_string(::getpid()));
-  std::filesystem::remove_all(dir);
-  std::filesystem::create_directories(dir);
-  return dir;
-}
-
-std::string Read(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
-
-std::vector<std::string> Lines(const std::filesystem::path& path) {
-  std::vector<std::string> lines;
-  std::ifstream in(path);
-  for (std::string line; std::getline(in, line);) lines.push_back(line);
-  return lines;
-}
+std::filesystem::path TempDir(const std::string& name) { return testing::TempDir("metrics", name); }
+std::string Read(const std::filesystem::path& path) { return testing::ReadFile(path); }
+std::vector<std::string> Lines(const std::filesystem::path& path) { return testing::ReadLines(path); }
 
 EvalRoundResult Round(uint64_t id, int64_t global_episode) {
   EvalRoundResult result;

@@ -28,28 +28,13 @@ import os
 import sys
 
 from learner_curves import LearnerCsvError, parse_labelled
-from run_data import RunData, RunDirError
-import textproto
+from run_data import RunData, RunDirError, read_csv_rows, scheduled_malfunctions
 
 
 def broken_agent(config):
     """The agent of the schedule's first active malfunction, or None."""
-    schedule = config.first("schedule")
-    if not isinstance(schedule, textproto.Message):
-        return None
-    for event in schedule.get("event", []):
-        malfunction = event.first("malfunction")
-        if isinstance(malfunction, textproto.Message) and malfunction.first("active", True):
-            return int(malfunction.first("agent", 0))
-    return None
-
-
-def read_learner(run_dir):
-    path = os.path.join(run_dir, "learner.csv")
-    if not os.path.isfile(path):
-        raise RunDirError(f"{run_dir}: no learner.csv")
-    with open(path, newline="", encoding="utf-8") as f:
-        return list(csv.DictReader(f))
+    malfunctions = scheduled_malfunctions(config)
+    return int(malfunctions[0][1].first("agent", 0)) if malfunctions else None
 
 
 def number(text):
@@ -66,7 +51,7 @@ class BrokenAgentRow:
         self.algorithm = self.run.algorithm
         self.seed = self.run.seed
         self.agent = broken_agent(self.run.config)
-        rows = read_learner(run_dir)
+        rows = read_csv_rows(run_dir, "learner.csv")
         if not rows:
             raise RunDirError(f"{run_dir}: learner.csv has no rows")
         self.updates = int(number(rows[-1]["updates"]))

@@ -67,17 +67,31 @@ def agent_count(run_dir):
     return DEFAULT_AGENTS, "no learner.csv with c_j columns: the Ant 4x2's, by default"
 
 
-def malfunction_episodes(config):
-    """Episodes at which the schedule breaks a leg (events with a malfunction that is active)."""
+def scheduled_malfunctions(config):
+    """[(episode, malfunction message)] of the schedule's events with a malfunction that is active, in order."""
     schedule = config.first("schedule")
     if not isinstance(schedule, textproto.Message):
         return []
-    episodes = []
+    found = []
     for event in schedule.get("event", []):
         malfunction = event.first("malfunction")
         if isinstance(malfunction, textproto.Message) and malfunction.first("active", True):
-            episodes.append(int(event.first("at_episode", 0)))
-    return sorted(episodes)
+            found.append((int(event.first("at_episode", 0)), malfunction))
+    return found
+
+
+def malfunction_episodes(config):
+    """Episodes at which the schedule breaks a leg (events with a malfunction that is active)."""
+    return sorted(episode for episode, _ in scheduled_malfunctions(config))
+
+
+def read_csv_rows(run_dir, name):
+    """The rows of <run_dir>/<name> as dicts; RunDirError naming the file when it is missing."""
+    path = os.path.join(run_dir, name)
+    if not os.path.isfile(path):
+        raise RunDirError(f"{run_dir}: no {name}")
+    with open(path, newline="", encoding="utf-8") as f:
+        return list(csv.DictReader(f))
 
 
 class RunData:

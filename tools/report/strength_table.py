@@ -31,7 +31,7 @@ import os
 import sys
 
 from learner_curves import LearnerCsvError, LearnerCurve, parse_labelled
-from run_data import RunData, RunDirError
+from run_data import RunData, RunDirError, read_csv_rows
 from seed_statistics import mean_ci95, proportion_interval
 
 LAST_ROUNDS = 5
@@ -40,11 +40,7 @@ FLIP_EPISODES = 1000
 
 
 def read_train(run_dir):
-    path = os.path.join(run_dir, "train.csv")
-    if not os.path.isfile(path):
-        raise RunDirError(f"{run_dir}: no train.csv")
-    with open(path, newline="", encoding="utf-8") as f:
-        return list(csv.DictReader(f))
+    return read_csv_rows(run_dir, "train.csv")
 
 
 class StrengthRow:
